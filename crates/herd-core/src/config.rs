@@ -1,0 +1,290 @@
+//! The scenario sections every layer shares: `[world]`, `[start]` and `[goal]`.
+//!
+//! These keys are read by tools outside the project, so their names are fixed (see
+//! `docs/scenarios.md`). Parsing is serde with `deny_unknown_fields`; [`WorldConfig::build`]
+//! validates once and returns the [`World`], naming the key of any problem.
+
+use crate::error::{InvalidKey, require_finite, require_positive};
+use crate::geom::{Aabb2, Vec2};
+use crate::world::{Obstacle, ObstacleShape, World, WorldError};
+use serde::{Deserialize, Serialize};
+
+/// `[world]`: bounds and obstacles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldConfig {
+    /// `[min corner, max corner]`, metres. Required.
+    pub bounds: [[f64; 2]; 2],
+    /// `[[world.obstacles]]`, default none.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleConfig>,
+}
+
+/// The `shape` of an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeKind {
+    /// `center`, `radius`.
+    Circle,
+    /// `center`, `half_extents`, optional `rotation_deg` (default 0).
+    Rectangle,
+    /// `points`: a convex polygon, either orientation.
+    Polygon,
+}
+
+/// One `[[world.obstacles]]` entry.
+///
+/// Flat on purpose: every key is known to serde, so an unknown key is reported at its own
+/// line, and [`ObstacleConfig::to_shape`] names a key that does not belong to the shape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleConfig {
+    /// `circle | rectangle | polygon`.
+    pub shape: ShapeKind,
+    /// Centre (circle, rectangle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    /// Radius (circle), metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Half width and half height (rectangle), metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_extents: Option<[f64; 2]>,
+    /// Rotation (rectangle), degrees counter-clockwise; default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_deg: Option<f64>,
+    /// Vertices (polygon), convex, clockwise or counter-clockwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+fn vec2(a: [f64; 2]) -> Vec2 {
+    Vec2::new(a[0], a[1])
+}
+
+fn finite2(key: &str, a: [f64; 2]) -> Result<Vec2, InvalidKey> {
+    require_finite(&format!("{key}[0]"), a[0])?;
+    require_finite(&format!("{key}[1]"), a[1])?;
+    Ok(vec2(a))
+}
+
+impl ObstacleConfig {
+    /// Fills documented defaults (`rotation_deg = 0` for rectangles).
+    pub fn resolve(&mut self) {
+        if self.shape == ShapeKind::Rectangle && self.rotation_deg.is_none() {
+            self.rotation_deg = Some(0.0);
+        }
+    }
+
+    /// The validated shape. Key paths are relative to this obstacle's table.
+    pub fn to_shape(&self) -> Result<ObstacleShape, InvalidKey> {
+        let allowed: &[&str] = match self.shape {
+            ShapeKind::Circle => &["center", "radius"],
+            ShapeKind::Rectangle => &["center", "half_extents", "rotation_deg"],
+            ShapeKind::Polygon => &["points"],
+        };
+        let present = [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("half_extents", self.half_extents.is_some()),
+            ("rotation_deg", self.rotation_deg.is_some()),
+            ("points", self.points.is_some()),
+        ];
+        let shape_name = match self.shape {
+            ShapeKind::Circle => "circle",
+            ShapeKind::Rectangle => "rectangle",
+            ShapeKind::Polygon => "polygon",
+        };
+        for (key, is_set) in present {
+            if is_set && !allowed.contains(&key) {
+                return Err(InvalidKey::new(
+                    key,
+                    format!("not used by shape = \"{shape_name}\" (it takes {})", allowed.join(", ")),
+                ));
+            }
+        }
+        let need = |key: &str| InvalidKey::new(key, format!("missing: shape = \"{shape_name}\" needs it"));
+        match self.shape {
+            ShapeKind::Circle => {
+                let center = finite2("center", self.center.ok_or_else(|| need("center"))?)?;
+                let radius = self.radius.ok_or_else(|| need("radius"))?;
+                require_positive("radius", radius)?;
+                Ok(ObstacleShape::Circle { center, radius })
+            }
+            ShapeKind::Rectangle => {
+                let center = finite2("center", self.center.ok_or_else(|| need("center"))?)?;
+                let half = self.half_extents.ok_or_else(|| need("half_extents"))?;
+                require_positive("half_extents[0]", half[0])?;
+                require_positive("half_extents[1]", half[1])?;
+                let rotation_deg = self.rotation_deg.unwrap_or(0.0);
+                require_finite("rotation_deg", rotation_deg)?;
+                Ok(ObstacleShape::Rectangle {
+                    center,
+                    half_extents: vec2(half),
+                    rotation_rad: rotation_deg.to_radians(),
+                })
+            }
+            ShapeKind::Polygon => {
+                let pts = self.points.as_ref().ok_or_else(|| need("points"))?;
+                let points = pts
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| finite2(&format!("points[{i}]"), *p))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(ObstacleShape::Polygon { points })
+            }
+        }
+    }
+}
+
+impl WorldConfig {
+    /// Fills documented defaults in place.
+    pub fn resolve(&mut self) {
+        self.obstacles.iter_mut().for_each(ObstacleConfig::resolve);
+    }
+
+    /// Validates and builds the world. Key paths are relative to `[world]`.
+    pub fn build(&self) -> Result<World, InvalidKey> {
+        let min = finite2("bounds[0]", self.bounds[0])?;
+        let max = finite2("bounds[1]", self.bounds[1])?;
+        if !(min.x < max.x && min.y < max.y) {
+            return Err(InvalidKey::new(
+                "bounds",
+                format!(
+                    "min corner [{}, {}] must be below and left of max corner [{}, {}]",
+                    min.x, min.y, max.x, max.y
+                ),
+            ));
+        }
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for (i, oc) in self.obstacles.iter().enumerate() {
+            let at = format!("obstacles[{i}]");
+            let shape = oc.to_shape().map_err(|e| e.within(&at))?;
+            let key = match oc.shape {
+                ShapeKind::Polygon => "points",
+                ShapeKind::Circle => "radius",
+                ShapeKind::Rectangle => "half_extents",
+            };
+            let obstacle =
+                Obstacle::new(shape).map_err(|e: WorldError| InvalidKey::new(key, e.to_string()).within(&at))?;
+            obstacles.push(obstacle);
+        }
+        World::new(Aabb2::new(min, max), obstacles).map_err(|e| InvalidKey::new("bounds", e.to_string()))
+    }
+}
+
+/// `[start]`: where the swarm starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartConfig {
+    /// Head centre at t = 0, metres. Required.
+    pub position: [f64; 2],
+    /// Initial travel direction, degrees counter-clockwise from +x; default 0.
+    #[serde(default)]
+    pub heading_deg: f64,
+}
+
+impl StartConfig {
+    /// Validated start pose. Key paths are relative to `[start]`.
+    pub fn pose(&self) -> Result<crate::geom::Pose2, InvalidKey> {
+        let position = finite2("position", self.position)?;
+        require_finite("heading_deg", self.heading_deg)?;
+        Ok(crate::geom::Pose2 { position, heading_rad: self.heading_deg.to_radians() })
+    }
+}
+
+/// `[goal]`: where the swarm should go.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalConfig {
+    /// Goal point, metres. Required.
+    pub position: [f64; 2],
+    /// Arrival radius for the head centre, metres; default 0.5.
+    #[serde(default = "GoalConfig::default_radius")]
+    pub radius: f64,
+}
+
+impl GoalConfig {
+    /// Default arrival radius, metres.
+    pub const DEFAULT_RADIUS_M: f64 = 0.5;
+
+    fn default_radius() -> f64 {
+        Self::DEFAULT_RADIUS_M
+    }
+
+    /// Validated goal point. Key paths are relative to `[goal]`.
+    pub fn point(&self) -> Result<Vec2, InvalidKey> {
+        let p = finite2("position", self.position)?;
+        require_positive("radius", self.radius)?;
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(center: [f64; 2], radius: f64) -> ObstacleConfig {
+        ObstacleConfig {
+            shape: ShapeKind::Circle,
+            center: Some(center),
+            radius: Some(radius),
+            half_extents: None,
+            rotation_deg: None,
+            points: None,
+        }
+    }
+
+    #[test]
+    fn builds_world_and_names_bad_keys() {
+        let mut cfg = WorldConfig {
+            bounds: [[0.0, 0.0], [10.0, 5.0]],
+            obstacles: vec![circle([2.0, 2.0], 1.0), circle([5.0, 2.0], -1.0)],
+        };
+        let err = cfg.build().unwrap_err().within("world");
+        assert_eq!(err.key, "world.obstacles[1].radius");
+        assert!(err.message.contains("-1"), "{err}");
+        cfg.obstacles[1].radius = Some(1.0);
+        cfg.obstacles[1].points = Some(vec![[0.0, 0.0]]);
+        let err = cfg.build().unwrap_err();
+        assert_eq!(err.key, "obstacles[1].points");
+        assert!(err.message.contains("not used by shape = \"circle\""), "{err}");
+        cfg.obstacles[1].points = None;
+        assert_eq!(cfg.build().unwrap().obstacles().len(), 2);
+        cfg.bounds = [[0.0, 0.0], [0.0, 5.0]];
+        assert_eq!(cfg.build().unwrap_err().key, "bounds");
+    }
+
+    #[test]
+    fn polygon_problems_name_the_points_key() {
+        let cfg = WorldConfig {
+            bounds: [[0.0, 0.0], [10.0, 5.0]],
+            obstacles: vec![ObstacleConfig {
+                shape: ShapeKind::Polygon,
+                center: None,
+                radius: None,
+                half_extents: None,
+                rotation_deg: None,
+                points: Some(vec![[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]]),
+            }],
+        };
+        let err = cfg.build().unwrap_err();
+        assert_eq!(err.key, "obstacles[0].points");
+        assert!(err.message.contains("convex"));
+    }
+
+    #[test]
+    fn rectangle_rotation_defaults_to_zero() {
+        let mut o = ObstacleConfig {
+            shape: ShapeKind::Rectangle,
+            center: Some([1.0, 1.0]),
+            radius: None,
+            half_extents: Some([1.0, 0.5]),
+            rotation_deg: None,
+            points: None,
+        };
+        o.resolve();
+        assert_eq!(o.rotation_deg, Some(0.0));
+        assert!(matches!(o.to_shape().unwrap(), ObstacleShape::Rectangle { rotation_rad, .. } if rotation_rad == 0.0));
+    }
+}

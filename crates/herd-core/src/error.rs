@@ -1,0 +1,83 @@
+//! The validation error every config section returns.
+
+use std::fmt;
+
+/// A configuration value that failed validation.
+///
+/// `key` is a dotted key path (`world.obstacles[2].radius`). Each layer validates its own
+/// section with paths relative to that section; the caller that knows the section's name
+/// prefixes it with [`InvalidKey::within`], and the binary adds the file name.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct InvalidKey {
+    /// Dotted path of the offending key, e.g. `leaders.count`.
+    pub key: String,
+    /// What is wrong with it, including the offending value.
+    pub message: String,
+}
+
+impl InvalidKey {
+    /// A new validation error for `key`.
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { key: key.into(), message: message.into() }
+    }
+
+    /// The same error with `section.` put in front of the key path.
+    #[must_use]
+    pub fn within(mut self, section: &str) -> Self {
+        if section.is_empty() {
+            return self;
+        }
+        self.key = if self.key.is_empty() {
+            section.to_owned()
+        } else if self.key.starts_with('[') {
+            format!("{section}{}", self.key)
+        } else {
+            format!("{section}.{}", self.key)
+        };
+        self
+    }
+}
+
+impl fmt::Display for InvalidKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "key `{}`: {}", self.key, self.message)
+    }
+}
+
+/// Fails with an [`InvalidKey`] unless `value` is finite.
+pub fn require_finite(key: &str, value: f64) -> Result<(), InvalidKey> {
+    if value.is_finite() { Ok(()) } else { Err(InvalidKey::new(key, format!("must be a finite number, got {value}"))) }
+}
+
+/// Fails unless `value` is finite and strictly positive.
+pub fn require_positive(key: &str, value: f64) -> Result<(), InvalidKey> {
+    require_finite(key, value)?;
+    if value > 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be > 0, got {value}"))) }
+}
+
+/// Fails unless `value` is finite and not negative.
+pub fn require_non_negative(key: &str, value: f64) -> Result<(), InvalidKey> {
+    require_finite(key, value)?;
+    if value >= 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be >= 0, got {value}"))) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn within_prefixes_key_paths() {
+        let e = InvalidKey::new("radius", "must be > 0").within("obstacles[1]").within("world");
+        assert_eq!(e.key, "world.obstacles[1].radius");
+        let e = InvalidKey::new("[3]", "bad").within("obstacles");
+        assert_eq!(e.key, "obstacles[3]");
+        assert_eq!(e.to_string(), "key `obstacles[3]`: bad");
+    }
+
+    #[test]
+    fn numeric_checks_name_the_value() {
+        assert!(require_positive("k", 0.0).unwrap_err().message.contains("got 0"));
+        assert!(require_finite("k", f64::NAN).is_err());
+        assert!(require_non_negative("k", 0.0).is_ok());
+    }
+}

@@ -1,0 +1,41 @@
+//! # herd-core: the shared vocabulary of swarm-herding
+//!
+//! This crate owns what every layer of the scheme must agree on, and nothing else:
+//!
+//! - 2-D geometry types ([`Vec2`], [`Pose2`], [`Aabb2`]) and small planar predicates
+//!   (signed area, strict convexity) in [`geom`];
+//! - the [`World`]: rectangular bounds and convex obstacles, with exact distance and
+//!   nearest-point queries ([`world`]). Obstacle geometry is `parry2d-f64`, which is built on
+//!   glam; glam is confined to the `world` module and never appears in a public signature;
+//! - the scenario sections that every layer reads: `[world]`, `[start]`, `[goal]`
+//!   ([`config`]), with validation that names the offending key;
+//! - the reference path: a C² cubic spline re-parameterised by arc length, and the trapezoidal
+//!   time law that turns it into Γ(t), Γ̇(t), Γ̈(t), τ(t) ([`reference`], MATH.md §2.3);
+//! - the trait seams between the layers: [`PathPlanner`] (layer 1), [`LeaderDomain`] (what
+//!   layer 2 exposes to layer 3), and the ladder labelling both of them use ([`domain`]);
+//! - seeded random streams ([`rng`]) so that the same scenario and seed reproduce bit for bit.
+//!
+//! ## Boundaries
+//! `herd-core` depends on no other crate of the workspace and must never do so. It holds no
+//! control law, no planner, no integrator and no rendering: those belong to `herd-planner`,
+//! `herd-leaders`, `herd-followers` and the integration crate. Everything here is `f64`.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod domain;
+pub mod error;
+pub mod geom;
+pub mod planner;
+pub mod reference;
+pub mod rng;
+pub mod world;
+
+pub use config::{GoalConfig, ObstacleConfig, ShapeKind, StartConfig, WorldConfig};
+pub use domain::{DomainView, LeaderDomain, Mesh, ladder_meshes, mesh_count};
+pub use error::InvalidKey;
+pub use geom::{Aabb2, Pose2, Vec2};
+pub use planner::{PathPlanner, PlanError, PlanningProblem};
+pub use reference::{
+    CubicSpline, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError, TrapezoidalTimeLaw,
+};
+pub use world::{Obstacle, ObstacleContact, ObstacleShape, World, WorldError};

@@ -1,0 +1,570 @@
+//! The reference path Γ and its time law (MATH.md §2.3).
+//!
+//! A planner's polyline is fitted by a natural cubic spline (C²) in the cumulative chord
+//! length `u`, then re-parameterised by arc length σ with a dense table refined by Newton's
+//! method, so that `‖Γ'(σ)‖ = 1` to round-off. A symmetric trapezoidal speed profile
+//! σ = s(t) gives Γ(t), Γ̇(t), Γ̈(t) and the unit tangent τ(t).
+
+use crate::geom::Vec2;
+
+/// Why a spline could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SplineError {
+    /// Fewer than two distinct knots.
+    #[error("a path needs at least 2 distinct points, got {0}")]
+    TooFewPoints(usize),
+    /// A knot with a non-finite coordinate.
+    #[error("path point {0} is not finite")]
+    NonFinite(usize),
+}
+
+/// A natural cubic spline through knots `p_i` at parameters `u_i` (chord length).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CubicSpline {
+    u: Vec<f64>,
+    p: Vec<Vec2>,
+    /// Second derivatives at the knots.
+    m: Vec<Vec2>,
+}
+
+impl CubicSpline {
+    /// Fits the spline through `points`, parameterised by cumulative chord length.
+    /// Consecutive duplicates (closer than 1e-9 m) are dropped.
+    pub fn through(points: &[Vec2]) -> Result<Self, SplineError> {
+        if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(SplineError::NonFinite(i));
+        }
+        let mut p: Vec<Vec2> = Vec::with_capacity(points.len());
+        for q in points {
+            if p.last().is_none_or(|l| (q - l).norm() > 1e-9) {
+                p.push(*q);
+            }
+        }
+        if p.len() < 2 {
+            return Err(SplineError::TooFewPoints(p.len()));
+        }
+        let mut u = Vec::with_capacity(p.len());
+        u.push(0.0);
+        for i in 1..p.len() {
+            u.push(u[i - 1] + (p[i] - p[i - 1]).norm());
+        }
+        let m = natural_second_derivatives(&u, &p);
+        Ok(Self { u, p, m })
+    }
+
+    /// The knots.
+    pub fn knots(&self) -> &[Vec2] {
+        &self.p
+    }
+
+    /// The knot parameters (chord length).
+    pub fn knot_parameters(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// Parameter range end.
+    pub fn u_max(&self) -> f64 {
+        *self.u.last().expect("at least two knots")
+    }
+
+    /// Segment index holding `u` (clamped).
+    pub fn segment(&self, u: f64) -> usize {
+        let n = self.u.len() - 1;
+        match self.u.binary_search_by(|x| x.total_cmp(&u)) {
+            Ok(i) => i.min(n - 1),
+            Err(0) => 0,
+            Err(i) => (i - 1).min(n - 1),
+        }
+    }
+
+    /// Position and its first three derivatives in `u` at `u` (clamped to the range).
+    pub fn eval(&self, u: f64) -> [Vec2; 4] {
+        let u = u.clamp(0.0, self.u_max());
+        self.eval_in(self.segment(u), u)
+    }
+
+    fn eval_in(&self, i: usize, u: f64) -> [Vec2; 4] {
+        let (u0, u1) = (self.u[i], self.u[i + 1]);
+        let h = u1 - u0;
+        let (a, b) = (u1 - u, u - u0);
+        let (m0, m1, p0, p1) = (self.m[i], self.m[i + 1], self.p[i], self.p[i + 1]);
+        let c0 = p0 / h - m0 * h / 6.0;
+        let c1 = p1 / h - m1 * h / 6.0;
+        let pos = m0 * (a * a * a) / (6.0 * h) + m1 * (b * b * b) / (6.0 * h) + c0 * a + c1 * b;
+        let d1 = -m0 * (a * a) / (2.0 * h) + m1 * (b * b) / (2.0 * h) - c0 + c1;
+        let d2 = m0 * (a / h) + m1 * (b / h);
+        let d3 = (m1 - m0) / h;
+        [pos, d1, d2, d3]
+    }
+}
+
+/// Natural-spline second derivatives by the Thomas algorithm (tridiagonal, per coordinate).
+fn natural_second_derivatives(u: &[f64], p: &[Vec2]) -> Vec<Vec2> {
+    let n = p.len();
+    let mut m = vec![Vec2::zeros(); n];
+    if n < 3 {
+        return m;
+    }
+    // Interior equations: h_{i-1} M_{i-1} + 2(h_{i-1}+h_i) M_i + h_i M_{i+1} = 6 (Δ_i − Δ_{i−1}).
+    let k = n - 2;
+    let mut diag = vec![0.0; k];
+    let mut upper = vec![0.0; k];
+    let mut rhs = vec![Vec2::zeros(); k];
+    for j in 0..k {
+        let i = j + 1;
+        let h0 = u[i] - u[i - 1];
+        let h1 = u[i + 1] - u[i];
+        diag[j] = 2.0 * (h0 + h1);
+        upper[j] = h1;
+        rhs[j] = 6.0 * ((p[i + 1] - p[i]) / h1 - (p[i] - p[i - 1]) / h0);
+    }
+    for j in 1..k {
+        let lower = u[j + 1] - u[j];
+        let w = lower / diag[j - 1];
+        diag[j] -= w * upper[j - 1];
+        let prev = rhs[j - 1];
+        rhs[j] -= w * prev;
+    }
+    m[k] = rhs[k - 1] / diag[k - 1];
+    for j in (0..k - 1).rev() {
+        m[j + 1] = (rhs[j] - upper[j] * m[j + 2]) / diag[j];
+    }
+    m
+}
+
+/// Six-point Gauss–Legendre nodes and weights on [−1, 1].
+#[allow(clippy::excessive_precision)]
+const GL6: [(f64, f64); 6] = [
+    (-0.932_469_514_203_152_1, 0.171_324_492_379_170_3),
+    (-0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (-0.238_619_186_083_196_9, 0.467_913_934_572_691_0),
+    (0.238_619_186_083_196_9, 0.467_913_934_572_691_0),
+    (0.661_209_386_466_264_5, 0.360_761_573_048_138_6),
+    (0.932_469_514_203_152_1, 0.171_324_492_379_170_3),
+];
+
+/// A C² curve parameterised by arc length σ ∈ [0, L].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferencePath {
+    spline: CubicSpline,
+    /// Dense table: spline parameter and arc length at each node (node 0 = (0, 0)).
+    table_u: Vec<f64>,
+    table_s: Vec<f64>,
+    /// Positions at the table nodes (for nearest-point search).
+    table_p: Vec<Vec2>,
+}
+
+/// Geometry of the path at one arc length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathPoint {
+    /// Γ(σ)
+    pub position: Vec2,
+    /// Γ'(σ), unit length.
+    pub tangent: Vec2,
+    /// Γ''(σ) (curvature vector, normal to the tangent).
+    pub curvature: Vec2,
+}
+
+impl ReferencePath {
+    /// Table spacing in arc length (metres); the table also has ≥ 16 nodes per segment.
+    const TABLE_SPACING_M: f64 = 0.02;
+
+    /// Fits the path through `points` (see [`CubicSpline::through`]).
+    pub fn through(points: &[Vec2]) -> Result<Self, SplineError> {
+        Ok(Self::from_spline(CubicSpline::through(points)?))
+    }
+
+    /// Re-parameterises a spline by arc length.
+    pub fn from_spline(spline: CubicSpline) -> Self {
+        let mut table_u = vec![0.0];
+        let mut table_s = vec![0.0];
+        let mut table_p = vec![spline.p[0]];
+        let mut s = 0.0;
+        for i in 0..spline.u.len() - 1 {
+            let (u0, u1) = (spline.u[i], spline.u[i + 1]);
+            let sub = (((u1 - u0) / Self::TABLE_SPACING_M).ceil() as usize).max(16);
+            for j in 0..sub {
+                let a = u0 + (u1 - u0) * j as f64 / sub as f64;
+                let b = u0 + (u1 - u0) * (j + 1) as f64 / sub as f64;
+                s += speed_integral(&spline, i, a, b);
+                table_u.push(b);
+                table_s.push(s);
+                table_p.push(spline.eval_in(i, b)[0]);
+            }
+        }
+        Self { spline, table_u, table_s, table_p }
+    }
+
+    /// Total arc length L.
+    pub fn length(&self) -> f64 {
+        *self.table_s.last().expect("non-empty table")
+    }
+
+    /// The underlying spline (knots are the shortcut waypoints).
+    pub fn spline(&self) -> &CubicSpline {
+        &self.spline
+    }
+
+    /// First point Γ(0).
+    pub fn start(&self) -> Vec2 {
+        self.spline.p[0]
+    }
+
+    /// Last point Γ(L).
+    pub fn end(&self) -> Vec2 {
+        *self.spline.p.last().expect("at least two knots")
+    }
+
+    /// Spline parameter u at arc length σ (clamped to [0, L]).
+    pub fn u_at(&self, sigma: f64) -> f64 {
+        let sigma = sigma.clamp(0.0, self.length());
+        let j = match self.table_s.binary_search_by(|x| x.total_cmp(&sigma)) {
+            Ok(j) => return self.table_u[j],
+            Err(j) => j.saturating_sub(1).min(self.table_s.len() - 2),
+        };
+        let (u0, s0) = (self.table_u[j], self.table_s[j]);
+        let (u1, s1) = (self.table_u[j + 1], self.table_s[j + 1]);
+        let seg = self.spline.segment(0.5 * (u0 + u1));
+        let mut u = u0 + (u1 - u0) * (sigma - s0) / (s1 - s0).max(f64::MIN_POSITIVE);
+        for _ in 0..4 {
+            let f = s0 + speed_integral(&self.spline, seg, u0, u) - sigma;
+            let speed = self.spline.eval_in(seg, u)[1].norm();
+            u = (u - f / speed).clamp(u0, u1);
+        }
+        u
+    }
+
+    /// Γ(σ), Γ'(σ) and Γ''(σ).
+    pub fn at(&self, sigma: f64) -> PathPoint {
+        let u = self.u_at(sigma);
+        let seg = self.spline.segment(u);
+        let [pos, d1, d2, _] = self.spline.eval_in(seg, u);
+        let speed = d1.norm();
+        let tangent = d1 / speed;
+        let curvature = (d2 - d2.dot(&tangent) * tangent) / (speed * speed);
+        PathPoint { position: pos, tangent, curvature }
+    }
+
+    /// Γ(σ).
+    pub fn position(&self, sigma: f64) -> Vec2 {
+        self.at(sigma).position
+    }
+
+    /// Points at arc-length spacing at most `max_spacing_m`, both ends included: `(σ, Γ(σ))`.
+    pub fn sample(&self, max_spacing_m: f64) -> Vec<(f64, Vec2)> {
+        let l = self.length();
+        let n = ((l / max_spacing_m).ceil() as usize).max(1);
+        (0..=n).map(|i| l * i as f64 / n as f64).map(|s| (s, self.position(s))).collect()
+    }
+
+    /// The nearest point of the path (as a set) to `q`: `(σ*, ‖q − Γ(σ*)‖)`.
+    /// This is E_Γ when `q` is the head centre (MATH.md §6).
+    pub fn nearest(&self, q: Vec2) -> (f64, f64) {
+        // Coarse: the closest table chord.
+        let mut best = (0.0, f64::INFINITY);
+        for j in 0..self.table_p.len() - 1 {
+            let (a, b) = (self.table_p[j], self.table_p[j + 1]);
+            let ab = b - a;
+            let t = ((q - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+            let d = (a + t * ab - q).norm();
+            if d < best.1 {
+                best = (self.table_s[j] + t * (self.table_s[j + 1] - self.table_s[j]), d);
+            }
+        }
+        // Fine: Newton on g(σ) = (Γ(σ) − q)·Γ'(σ).
+        let mut sigma = best.0;
+        for _ in 0..6 {
+            let pp = self.at(sigma);
+            let r = pp.position - q;
+            let g = r.dot(&pp.tangent);
+            let dg = 1.0 + r.dot(&pp.curvature);
+            if dg <= 1e-9 {
+                break;
+            }
+            let next = (sigma - g / dg).clamp(0.0, self.length());
+            if (next - sigma).abs() < 1e-13 {
+                sigma = next;
+                break;
+            }
+            sigma = next;
+        }
+        let d = (self.position(sigma) - q).norm();
+        if d <= best.1 { (sigma, d) } else { best }
+    }
+}
+
+fn speed_integral(spline: &CubicSpline, seg: usize, a: f64, b: f64) -> f64 {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    GL6.iter().map(|(x, w)| w * spline.eval_in(seg, mid + half * x)[1].norm()).sum::<f64>() * half
+}
+
+/// A symmetric trapezoidal speed profile σ = s(t) over a path of length L (MATH.md §2.3):
+/// acceleration V/t_r, cruise at V, deceleration over the last V·t_r/2 metres. When
+/// L < V·t_r the cruise speed drops to √(L·V/t_r) and the profile is a triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrapezoidalTimeLaw {
+    length_m: f64,
+    cruise_mps: f64,
+    accel_mps2: f64,
+    ramp_s: f64,
+    duration_s: f64,
+}
+
+/// s(t), ṡ(t), s̈(t).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeLawSample {
+    /// Arc length s(t), metres.
+    pub s_m: f64,
+    /// ṡ, m/s.
+    pub speed_mps: f64,
+    /// s̈, m/s².
+    pub accel_mps2: f64,
+}
+
+impl TrapezoidalTimeLaw {
+    /// A profile for a path of `length_m` with cruise speed `speed_mps` and ramp time
+    /// `ramp_time_s` (a ramp time of 0 means instant start and stop).
+    pub fn new(length_m: f64, speed_mps: f64, ramp_time_s: f64) -> Self {
+        assert!(length_m >= 0.0 && speed_mps > 0.0 && ramp_time_s >= 0.0, "validated by the planner config");
+        if ramp_time_s == 0.0 {
+            return Self {
+                length_m,
+                cruise_mps: speed_mps,
+                accel_mps2: f64::INFINITY,
+                ramp_s: 0.0,
+                duration_s: length_m / speed_mps,
+            };
+        }
+        let accel = speed_mps / ramp_time_s;
+        let (cruise, ramp) = if length_m < speed_mps * ramp_time_s {
+            let v = (length_m * speed_mps / ramp_time_s).sqrt();
+            (v, v / accel)
+        } else {
+            (speed_mps, ramp_time_s)
+        };
+        let duration = if cruise > 0.0 { ramp + length_m / cruise } else { 0.0 };
+        Self { length_m, cruise_mps: cruise, accel_mps2: accel, ramp_s: ramp, duration_s: duration }
+    }
+
+    /// Time at which s reaches L.
+    pub fn duration_s(&self) -> f64 {
+        self.duration_s
+    }
+
+    /// The (possibly lowered) cruise speed.
+    pub fn cruise_mps(&self) -> f64 {
+        self.cruise_mps
+    }
+
+    /// s, ṡ, s̈ at time `t_s` (s = 0 before 0, s = L after the end).
+    pub fn sample(&self, t_s: f64) -> TimeLawSample {
+        let (l, v, a, tr, tt) = (self.length_m, self.cruise_mps, self.accel_mps2, self.ramp_s, self.duration_s);
+        if t_s <= 0.0 || l == 0.0 {
+            return TimeLawSample { s_m: 0.0, speed_mps: 0.0, accel_mps2: 0.0 };
+        }
+        if t_s >= tt {
+            return TimeLawSample { s_m: l, speed_mps: 0.0, accel_mps2: 0.0 };
+        }
+        if tr == 0.0 {
+            return TimeLawSample { s_m: v * t_s, speed_mps: v, accel_mps2: 0.0 };
+        }
+        if t_s < tr {
+            TimeLawSample { s_m: 0.5 * a * t_s * t_s, speed_mps: a * t_s, accel_mps2: a }
+        } else if t_s <= tt - tr {
+            TimeLawSample { s_m: 0.5 * v * tr + v * (t_s - tr), speed_mps: v, accel_mps2: 0.0 }
+        } else {
+            let rem = tt - t_s;
+            TimeLawSample { s_m: l - 0.5 * a * rem * rem, speed_mps: a * rem, accel_mps2: -a }
+        }
+    }
+}
+
+/// The reference as the leader layer consumes it at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceSample {
+    /// Time, seconds.
+    pub t_s: f64,
+    /// Arc length s(t).
+    pub s_m: f64,
+    /// Γ(t), world frame.
+    pub position: Vec2,
+    /// Γ̇(t) = ṡ Γ'(s).
+    pub velocity: Vec2,
+    /// Γ̈(t) = s̈ Γ'(s) + ṡ² Γ''(s).
+    pub acceleration: Vec2,
+    /// τ(t) = Γ'(s(t)), unit.
+    pub tangent: Vec2,
+}
+
+/// Γ(t): a path with its time law.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceTrajectory {
+    path: ReferencePath,
+    law: TrapezoidalTimeLaw,
+}
+
+impl ReferenceTrajectory {
+    /// Γ(t) over `path` with cruise speed `speed_mps` and ramp time `ramp_time_s`.
+    pub fn new(path: ReferencePath, speed_mps: f64, ramp_time_s: f64) -> Self {
+        let law = TrapezoidalTimeLaw::new(path.length(), speed_mps, ramp_time_s);
+        Self { path, law }
+    }
+
+    /// The geometric path.
+    pub fn path(&self) -> &ReferencePath {
+        &self.path
+    }
+
+    /// The time law.
+    pub fn law(&self) -> &TrapezoidalTimeLaw {
+        &self.law
+    }
+
+    /// Time at which the reference reaches the end of the path.
+    pub fn duration_s(&self) -> f64 {
+        self.law.duration_s()
+    }
+
+    /// Γ, Γ̇, Γ̈ and τ at `t_s`.
+    pub fn sample(&self, t_s: f64) -> ReferenceSample {
+        let law = self.law.sample(t_s);
+        let pp = self.path.at(law.s_m);
+        ReferenceSample {
+            t_s,
+            s_m: law.s_m,
+            position: pp.position,
+            velocity: law.speed_mps * pp.tangent,
+            acceleration: law.accel_mps2 * pp.tangent + law.speed_mps * law.speed_mps * pp.curvature,
+            tangent: pp.tangent,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn v(x: f64, y: f64) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    fn wiggly() -> Vec<Vec2> {
+        vec![v(0.0, 0.0), v(3.0, 1.0), v(6.0, -1.0), v(9.0, 0.5), v(12.0, 0.0), v(14.0, 2.0)]
+    }
+
+    #[test]
+    fn spline_passes_through_knots_and_is_c2() {
+        let s = CubicSpline::through(&wiggly()).unwrap();
+        for (u, p) in s.knot_parameters().iter().zip(s.knots()) {
+            assert_relative_eq!(s.eval(*u)[0], *p, epsilon = 1e-12);
+        }
+        // C²: value, first and second derivatives agree from both sides of each interior knot.
+        for i in 1..s.knots().len() - 1 {
+            let u = s.knot_parameters()[i];
+            let left = s.eval_in(i - 1, u);
+            let right = s.eval_in(i, u);
+            for d in 0..3 {
+                assert_relative_eq!(left[d], right[d], epsilon = 1e-9);
+            }
+        }
+        // Natural ends.
+        assert_relative_eq!(s.eval(0.0)[2], Vec2::zeros(), epsilon = 1e-12);
+        assert_relative_eq!(s.eval(s.u_max())[2], Vec2::zeros(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn arc_length_parameterisation_has_unit_speed() {
+        let p = ReferencePath::through(&wiggly()).unwrap();
+        let l = p.length();
+        let h = 1e-5;
+        for i in 1..200 {
+            let s = l * i as f64 / 200.0;
+            let fd = (p.position(s + h) - p.position(s - h)) / (2.0 * h);
+            assert_relative_eq!(fd.norm(), 1.0, epsilon = 1e-6);
+            assert_relative_eq!(fd, p.at(s).tangent, epsilon = 1e-6);
+            let fd2 = (p.at(s + h).tangent - p.at(s - h).tangent) / (2.0 * h);
+            assert_relative_eq!(fd2, p.at(s).curvature, epsilon = 1e-4);
+        }
+    }
+
+    #[test]
+    fn straight_line_length_is_exact() {
+        let p = ReferencePath::through(&[v(0.0, 0.0), v(3.0, 4.0)]).unwrap();
+        assert_relative_eq!(p.length(), 5.0, epsilon = 1e-12);
+        assert_relative_eq!(p.position(2.5), v(1.5, 2.0), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn trapezoid_profile_shape() {
+        let law = TrapezoidalTimeLaw::new(20.0, 1.0, 2.0);
+        assert_relative_eq!(law.duration_s(), 22.0, epsilon = 1e-12);
+        assert_relative_eq!(law.sample(1.0).s_m, 0.25, epsilon = 1e-12);
+        assert_relative_eq!(law.sample(11.0).speed_mps, 1.0, epsilon = 1e-12);
+        assert_relative_eq!(law.sample(21.0).s_m, 19.75, epsilon = 1e-12);
+        assert_eq!(law.sample(30.0).s_m, 20.0);
+        // Triangle when the path is shorter than V·t_r.
+        let tri = TrapezoidalTimeLaw::new(1.0, 1.0, 2.0);
+        assert_relative_eq!(tri.cruise_mps(), 0.5_f64.sqrt(), epsilon = 1e-12);
+        assert_relative_eq!(tri.sample(tri.duration_s() - 1e-12).s_m, 1.0, epsilon = 1e-9);
+        // Continuity of s and ṡ everywhere.
+        let mut prev = law.sample(0.0);
+        for i in 1..=25_000 {
+            let cur = law.sample(i as f64 * 1e-3);
+            assert!((cur.s_m - prev.s_m).abs() <= 1.0001e-3);
+            assert!((cur.speed_mps - prev.speed_mps).abs() <= 0.5001e-3);
+            prev = cur;
+        }
+    }
+
+    #[test]
+    fn gamma_dot_and_ddot_match_finite_differences() {
+        let traj = ReferenceTrajectory::new(ReferencePath::through(&wiggly()).unwrap(), 1.0, 2.0);
+        let h = 1e-5;
+        for &t in &[0.5, 1.7, 5.0, 9.3, traj.duration_s() - 1.0] {
+            let r = traj.sample(t);
+            let fd = (traj.sample(t + h).position - traj.sample(t - h).position) / (2.0 * h);
+            assert_relative_eq!(fd, r.velocity, epsilon = 1e-7);
+            let fd2 = (traj.sample(t + h).velocity - traj.sample(t - h).velocity) / (2.0 * h);
+            assert_relative_eq!(fd2, r.acceleration, epsilon = 1e-4);
+        }
+    }
+
+    #[test]
+    fn nearest_point_on_straight_and_curved_paths() {
+        let p = ReferencePath::through(&[v(0.0, 0.0), v(10.0, 0.0)]).unwrap();
+        let (s, d) = p.nearest(v(4.0, 3.0));
+        assert_relative_eq!(s, 4.0, epsilon = 1e-9);
+        assert_relative_eq!(d, 3.0, epsilon = 1e-9);
+        let (s, d) = p.nearest(v(-3.0, 4.0));
+        assert_eq!(s, 0.0);
+        assert_relative_eq!(d, 5.0, epsilon = 1e-12);
+        let c = ReferencePath::through(&wiggly()).unwrap();
+        let q = v(7.3, 2.1);
+        let brute = (0..=200_000)
+            .map(|i| (c.position(c.length() * i as f64 / 200_000.0) - q).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!((c.nearest(q).1 - brute).abs() < 1e-6);
+    }
+
+    #[test]
+    fn degenerate_inputs_are_errors() {
+        assert_eq!(CubicSpline::through(&[v(1.0, 1.0), v(1.0, 1.0)]).unwrap_err(), SplineError::TooFewPoints(1));
+        assert_eq!(CubicSpline::through(&[v(f64::NAN, 1.0), v(1.0, 1.0)]).unwrap_err(), SplineError::NonFinite(0));
+    }
+
+    proptest! {
+        #[test]
+        fn sampled_points_are_spaced_within_bound(ys in proptest::collection::vec(-3.0..3.0f64, 2..8)) {
+            let pts: Vec<Vec2> = ys.iter().enumerate().map(|(i, y)| v(2.0 * i as f64, *y)).collect();
+            let p = ReferencePath::through(&pts).unwrap();
+            let samples = p.sample(0.05);
+            prop_assert!((samples.first().unwrap().1 - pts[0]).norm() < 1e-12);
+            for w in samples.windows(2) {
+                prop_assert!((w[1].1 - w[0].1).norm() <= 0.05 + 1e-9);
+            }
+            prop_assert!((samples.last().unwrap().1 - *pts.last().unwrap()).norm() < 1e-9);
+        }
+    }
+}

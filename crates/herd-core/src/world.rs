@@ -1,0 +1,563 @@
+//! The world: rectangular bounds and convex obstacles, with exact geometric queries.
+//!
+//! Obstacle geometry is delegated to `parry2d-f64`. Since parry 0.26 its math types are glam
+//! (`DVec2`, `Pose2`); this module is the one boundary where the project's nalgebra [`Vec2`]
+//! is converted, so no other module or crate ever sees glam.
+
+use crate::geom::{Aabb2, Vec2, cross, signed_area};
+use parry2d_f64::math::{Pose, Vector as GVec};
+use parry2d_f64::query;
+use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, Segment, Shape};
+
+#[inline]
+fn to_glam(v: Vec2) -> GVec {
+    GVec::new(v.x, v.y)
+}
+
+#[inline]
+fn from_glam(v: GVec) -> Vec2 {
+    Vec2::new(v.x, v.y)
+}
+
+/// Errors building a [`World`] or an [`Obstacle`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum WorldError {
+    /// `bounds` min corner is not strictly below and left of the max corner.
+    #[error("bounds must satisfy min < max in x and y, got min = ({min_x}, {min_y}), max = ({max_x}, {max_y})")]
+    BadBounds {
+        /// min corner x
+        min_x: f64,
+        /// min corner y
+        min_y: f64,
+        /// max corner x
+        max_x: f64,
+        /// max corner y
+        max_y: f64,
+    },
+    /// A circle radius or rectangle half extent that is not finite and positive.
+    #[error("{what} must be finite and > 0, got {value}")]
+    NonPositive {
+        /// which quantity
+        what: &'static str,
+        /// offending value
+        value: f64,
+    },
+    /// A polygon that is not convex, has fewer than 3 points, or has (nearly) zero area.
+    #[error("polygon is {reason}")]
+    BadPolygon {
+        /// why it was rejected
+        reason: String,
+    },
+    /// A non-finite coordinate.
+    #[error("coordinates must be finite numbers")]
+    NonFinite,
+}
+
+/// The geometric description of one obstacle, world frame, metres and radians.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObstacleShape {
+    /// A disk.
+    Circle {
+        /// Centre.
+        center: Vec2,
+        /// Radius, > 0.
+        radius: f64,
+    },
+    /// A rotated rectangle.
+    Rectangle {
+        /// Centre.
+        center: Vec2,
+        /// Half width and half height before rotation, > 0.
+        half_extents: Vec2,
+        /// Rotation about the centre, radians, counter-clockwise.
+        rotation_rad: f64,
+    },
+    /// A convex polygon, stored counter-clockwise.
+    Polygon {
+        /// Vertices, counter-clockwise, no three collinear.
+        points: Vec<Vec2>,
+    },
+}
+
+#[derive(Clone, Debug)]
+enum ParryShape {
+    Ball(Ball),
+    Cuboid(Cuboid),
+    Polygon(ConvexPolygon),
+}
+
+impl ParryShape {
+    fn as_shape(&self) -> &dyn Shape {
+        match self {
+            ParryShape::Ball(s) => s,
+            ParryShape::Cuboid(s) => s,
+            ParryShape::Polygon(s) => s,
+        }
+    }
+}
+
+/// What an obstacle looks like from a query point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObstacleContact {
+    /// Index of the obstacle in [`World::obstacles`].
+    pub obstacle: usize,
+    /// Nearest point of the obstacle's boundary, world frame.
+    pub point: Vec2,
+    /// Distance from the query point to the obstacle (0 when inside).
+    pub distance: f64,
+    /// Unit vector pointing away from the obstacle: `(p − o)/‖p − o‖` outside, the outward
+    /// surface normal at `point` when the query point is inside or on the boundary.
+    pub normal_outward: Vec2,
+    /// True when the query point lies inside the obstacle.
+    pub inside: bool,
+}
+
+impl ObstacleContact {
+    /// Signed distance: positive outside, negative inside.
+    pub fn signed_distance(&self, query: Vec2) -> f64 {
+        if self.inside { -(self.point - query).norm() } else { self.distance }
+    }
+}
+
+/// One convex obstacle with its parry shape and bounding box.
+#[derive(Clone, Debug)]
+pub struct Obstacle {
+    shape: ObstacleShape,
+    parry: ParryShape,
+    pose: Pose,
+    aabb: Aabb2,
+    centroid: Vec2,
+}
+
+impl Obstacle {
+    /// Builds an obstacle, checking the shape (positive sizes, convex non-degenerate polygon).
+    /// Polygons may be given in either orientation; they are stored counter-clockwise.
+    pub fn new(shape: ObstacleShape) -> Result<Self, WorldError> {
+        match shape {
+            ObstacleShape::Circle { center, radius } => {
+                finite(&[center])?;
+                positive("radius", radius)?;
+                let r = Vec2::new(radius, radius);
+                Ok(Self {
+                    parry: ParryShape::Ball(Ball::new(radius)),
+                    pose: Pose::new(to_glam(center), 0.0),
+                    aabb: Aabb2::new(center - r, center + r),
+                    centroid: center,
+                    shape: ObstacleShape::Circle { center, radius },
+                })
+            }
+            ObstacleShape::Rectangle { center, half_extents, rotation_rad } => {
+                finite(&[center, half_extents])?;
+                positive("half_extents[0]", half_extents.x)?;
+                positive("half_extents[1]", half_extents.y)?;
+                if !rotation_rad.is_finite() {
+                    return Err(WorldError::NonFinite);
+                }
+                let shape = ObstacleShape::Rectangle { center, half_extents, rotation_rad };
+                let corners = rectangle_corners(center, half_extents, rotation_rad);
+                Ok(Self {
+                    parry: ParryShape::Cuboid(Cuboid::new(to_glam(half_extents))),
+                    pose: Pose::new(to_glam(center), rotation_rad),
+                    aabb: aabb_of(&corners),
+                    centroid: center,
+                    shape,
+                })
+            }
+            ObstacleShape::Polygon { points } => {
+                finite(&points)?;
+                let points = convex_ccw(points)?;
+                let centroid = points.iter().sum::<Vec2>() / points.len() as f64;
+                let poly = ConvexPolygon::from_convex_polyline_unmodified(points.iter().map(|p| to_glam(*p)).collect())
+                    .ok_or_else(|| WorldError::BadPolygon { reason: "degenerate".into() })?;
+                Ok(Self {
+                    parry: ParryShape::Polygon(poly),
+                    pose: Pose::new(GVec::new(0.0, 0.0), 0.0),
+                    aabb: aabb_of(&points),
+                    centroid,
+                    shape: ObstacleShape::Polygon { points },
+                })
+            }
+        }
+    }
+
+    /// The obstacle's geometric description.
+    pub fn shape(&self) -> &ObstacleShape {
+        &self.shape
+    }
+
+    /// Axis-aligned bounding box.
+    pub fn aabb(&self) -> Aabb2 {
+        self.aabb
+    }
+
+    /// Nearest boundary point, distance and outward direction from `p`.
+    pub fn contact(&self, p: Vec2, index: usize) -> ObstacleContact {
+        let proj = self.parry.as_shape().project_point(&self.pose, to_glam(p), false);
+        let point = from_glam(proj.point);
+        let offset = p - point;
+        let dist = offset.norm();
+        let normal_outward = if proj.is_inside {
+            // p is inside: the nearest boundary point lies in the outward direction.
+            if dist > 1e-12 { (point - p) / dist } else { self.fallback_normal(p) }
+        } else if dist > 1e-12 {
+            offset / dist
+        } else {
+            self.fallback_normal(p)
+        };
+        ObstacleContact {
+            obstacle: index,
+            point,
+            distance: if proj.is_inside { 0.0 } else { dist },
+            normal_outward,
+            inside: proj.is_inside,
+        }
+    }
+
+    /// Distance from `p` to the obstacle (0 inside).
+    pub fn distance(&self, p: Vec2) -> f64 {
+        self.parry.as_shape().distance_to_point(&self.pose, to_glam(p), true)
+    }
+
+    /// True when `p` is inside or on the obstacle.
+    pub fn contains(&self, p: Vec2) -> bool {
+        self.parry.as_shape().contains_point(&self.pose, to_glam(p))
+    }
+
+    /// Distance between the segment `[a, b]` and the obstacle (0 when they touch).
+    pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
+        let seg = Segment::new(to_glam(a), to_glam(b));
+        let identity = Pose::new(GVec::new(0.0, 0.0), 0.0);
+        match query::distance(&identity, &seg, &self.pose, self.parry.as_shape()) {
+            Ok(d) => d.distance,
+            // Every pair used here is supported by parry; fall back to sampling if not.
+            Err(_) => sample_segment_distance(a, b, |q| self.distance(q)),
+        }
+    }
+
+    /// The outline as a closed polygon (a circle as a `segments`-gon), for drawing.
+    pub fn outline(&self, segments: usize) -> Vec<Vec2> {
+        match &self.shape {
+            ObstacleShape::Circle { center, radius } => (0..segments.max(8))
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / segments.max(8) as f64;
+                    center + *radius * Vec2::new(a.cos(), a.sin())
+                })
+                .collect(),
+            ObstacleShape::Rectangle { center, half_extents, rotation_rad } => {
+                rectangle_corners(*center, *half_extents, *rotation_rad).to_vec()
+            }
+            ObstacleShape::Polygon { points } => points.clone(),
+        }
+    }
+
+    /// The boundary of the obstacle grown by `margin` (its Minkowski sum with a disk), as a
+    /// closed polygon for drawing; corners are rounded with `arc_segments` per quarter turn.
+    pub fn inflated_outline(&self, margin: f64, arc_segments: usize) -> Vec<Vec2> {
+        match &self.shape {
+            ObstacleShape::Circle { center, radius } => {
+                Obstacle::new(ObstacleShape::Circle { center: *center, radius: radius + margin })
+                    .map(|o| o.outline(4 * arc_segments.max(2)))
+                    .unwrap_or_default()
+            }
+            _ => {
+                let poly = self.outline(0);
+                let n = poly.len();
+                let mut out = Vec::with_capacity(n * (arc_segments + 1));
+                for i in 0..n {
+                    let prev = poly[(i + n - 1) % n];
+                    let cur = poly[i];
+                    let next = poly[(i + 1) % n];
+                    let n_in = outward_edge_normal(prev, cur);
+                    let n_out = outward_edge_normal(cur, next);
+                    let a0 = n_in.y.atan2(n_in.x);
+                    let mut a1 = n_out.y.atan2(n_out.x);
+                    while a1 < a0 {
+                        a1 += std::f64::consts::TAU;
+                    }
+                    let k = arc_segments.max(1);
+                    for j in 0..=k {
+                        let a = a0 + (a1 - a0) * j as f64 / k as f64;
+                        out.push(cur + margin * Vec2::new(a.cos(), a.sin()));
+                    }
+                }
+                out
+            }
+        }
+    }
+
+    fn fallback_normal(&self, p: Vec2) -> Vec2 {
+        let d = p - self.centroid;
+        if d.norm() > 1e-12 { d.normalize() } else { Vec2::new(1.0, 0.0) }
+    }
+}
+
+fn outward_edge_normal(a: Vec2, b: Vec2) -> Vec2 {
+    // For a CCW polygon the outward normal of edge a→b is the right-hand normal.
+    let d = (b - a).normalize();
+    Vec2::new(d.y, -d.x)
+}
+
+fn sample_segment_distance(a: Vec2, b: Vec2, f: impl Fn(Vec2) -> f64) -> f64 {
+    (0..=256).map(|i| f(a + (b - a) * (i as f64 / 256.0))).fold(f64::INFINITY, f64::min)
+}
+
+fn finite(points: &[Vec2]) -> Result<(), WorldError> {
+    if points.iter().all(|p| p.x.is_finite() && p.y.is_finite()) { Ok(()) } else { Err(WorldError::NonFinite) }
+}
+
+fn positive(what: &'static str, value: f64) -> Result<(), WorldError> {
+    if value.is_finite() && value > 0.0 { Ok(()) } else { Err(WorldError::NonPositive { what, value }) }
+}
+
+fn rectangle_corners(center: Vec2, half: Vec2, rotation_rad: f64) -> [Vec2; 4] {
+    let (s, c) = rotation_rad.sin_cos();
+    let rot = |v: Vec2| Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+    [
+        center + rot(Vec2::new(-half.x, -half.y)),
+        center + rot(Vec2::new(half.x, -half.y)),
+        center + rot(Vec2::new(half.x, half.y)),
+        center + rot(Vec2::new(-half.x, half.y)),
+    ]
+}
+
+fn aabb_of(points: &[Vec2]) -> Aabb2 {
+    let mut min = Vec2::new(f64::INFINITY, f64::INFINITY);
+    let mut max = -min;
+    for p in points {
+        min = min.inf(p);
+        max = max.sup(p);
+    }
+    Aabb2::new(min, max)
+}
+
+/// Checks a polygon is convex and non-degenerate; returns it counter-clockwise.
+fn convex_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
+    if points.len() < 3 {
+        return Err(WorldError::BadPolygon {
+            reason: format!("given by {} points; at least 3 are needed", points.len()),
+        });
+    }
+    let area = signed_area(&points);
+    let scale = aabb_of(&points).extents().norm_squared().max(f64::MIN_POSITIVE);
+    if area.abs() <= 1e-9 * scale {
+        return Err(WorldError::BadPolygon { reason: format!("degenerate (area {area:.3e})") });
+    }
+    if area < 0.0 {
+        points.reverse();
+    }
+    let n = points.len();
+    for i in 0..n {
+        let a = points[(i + n - 1) % n];
+        let b = points[i];
+        let c = points[(i + 1) % n];
+        let turn = cross(b - a, c - b);
+        if turn <= 1e-12 * scale {
+            return Err(WorldError::BadPolygon {
+                reason: format!("not strictly convex at point {} ({}, {})", i, b.x, b.y),
+            });
+        }
+    }
+    Ok(points)
+}
+
+/// The environment: bounds and obstacles. Immutable once built.
+#[derive(Clone, Debug)]
+pub struct World {
+    bounds: Aabb2,
+    obstacles: Vec<Obstacle>,
+}
+
+impl World {
+    /// A world with the given bounds and obstacles.
+    pub fn new(bounds: Aabb2, obstacles: Vec<Obstacle>) -> Result<Self, WorldError> {
+        finite(&[bounds.min, bounds.max])?;
+        if !(bounds.min.x < bounds.max.x && bounds.min.y < bounds.max.y) {
+            return Err(WorldError::BadBounds {
+                min_x: bounds.min.x,
+                min_y: bounds.min.y,
+                max_x: bounds.max.x,
+                max_y: bounds.max.y,
+            });
+        }
+        Ok(Self { bounds, obstacles })
+    }
+
+    /// The map limits.
+    pub fn bounds(&self) -> Aabb2 {
+        self.bounds
+    }
+
+    /// All obstacles, in scenario order.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Distance from `p` to the nearest obstacle (0 inside one; +∞ with no obstacles).
+    pub fn distance(&self, p: Vec2) -> f64 {
+        self.obstacles.iter().map(|o| o.distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Signed distance to the nearest obstacle surface: negative inside an obstacle.
+    pub fn signed_distance(&self, p: Vec2) -> f64 {
+        self.obstacles.iter().enumerate().map(|(i, o)| o.contact(p, i).signed_distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The nearest obstacle's contact, if there is any obstacle.
+    pub fn nearest(&self, p: Vec2) -> Option<ObstacleContact> {
+        let mut best: Option<ObstacleContact> = None;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let c = o.contact(p, i);
+            if best.is_none_or(|b| c.signed_distance(p) < b.signed_distance(p)) {
+                best = Some(c);
+            }
+        }
+        best
+    }
+
+    /// Calls `f` with the contact of every obstacle closer to `p` than `range_m`,
+    /// in obstacle order. Allocates nothing; cheap bounding-box rejection first.
+    pub fn for_each_within(&self, p: Vec2, range_m: f64, mut f: impl FnMut(ObstacleContact)) {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if !o.aabb.loosened(range_m).contains(p) {
+                continue;
+            }
+            let c = o.contact(p, i);
+            if c.distance < range_m {
+                f(c);
+            }
+        }
+    }
+
+    /// True when `p` lies inside (or on) any obstacle.
+    pub fn in_obstacle(&self, p: Vec2) -> bool {
+        self.obstacles.iter().any(|o| o.aabb.contains(p) && o.contains(p))
+    }
+
+    /// Smallest distance between the segment `[a, b]` and any obstacle (+∞ with none).
+    pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
+        let seg_box = Aabb2::new(a.inf(&b), a.sup(&b));
+        let mut best = f64::INFINITY;
+        for o in &self.obstacles {
+            // Bounding-box gap is a lower bound on the true distance.
+            let gap = box_gap(&seg_box, &o.aabb);
+            if gap >= best {
+                continue;
+            }
+            best = best.min(o.segment_distance(a, b));
+        }
+        best
+    }
+
+    /// True when the segment keeps at least `clearance_m` from every obstacle and stays
+    /// inside the bounds.
+    pub fn segment_is_clear(&self, a: Vec2, b: Vec2, clearance_m: f64) -> bool {
+        self.bounds.contains(a) && self.bounds.contains(b) && self.segment_distance(a, b) >= clearance_m
+    }
+}
+
+fn box_gap(a: &Aabb2, b: &Aabb2) -> f64 {
+    let dx = (b.min.x - a.max.x).max(a.min.x - b.max.x).max(0.0);
+    let dy = (b.min.y - a.max.y).max(a.min.y - b.max.y).max(0.0);
+    (dx * dx + dy * dy).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn v(x: f64, y: f64) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    fn world() -> World {
+        World::new(
+            Aabb2::new(v(-10.0, -10.0), v(10.0, 10.0)),
+            vec![
+                Obstacle::new(ObstacleShape::Circle { center: v(0.0, 0.0), radius: 1.0 }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle {
+                    center: v(5.0, 0.0),
+                    half_extents: v(1.0, 0.5),
+                    rotation_rad: std::f64::consts::FRAC_PI_2,
+                })
+                .unwrap(),
+                Obstacle::new(ObstacleShape::Polygon { points: vec![v(-5.0, -5.0), v(-5.0, -3.0), v(-3.0, -5.0)] })
+                    .unwrap(),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn circle_contact_is_exact_and_points_away() {
+        let w = world();
+        let c = w.obstacles()[0].contact(v(3.0, 0.0), 0);
+        assert_relative_eq!(c.distance, 2.0, epsilon = 1e-12);
+        assert_relative_eq!(c.point, v(1.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(c.normal_outward, v(1.0, 0.0), epsilon = 1e-12);
+        let inside = w.obstacles()[0].contact(v(0.5, 0.0), 0);
+        assert!(inside.inside);
+        assert_eq!(inside.distance, 0.0);
+        assert_relative_eq!(inside.normal_outward, v(1.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(inside.signed_distance(v(0.5, 0.0)), -0.5, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn rotated_rectangle_distance() {
+        let w = world();
+        // Rotated by 90°: the long side is vertical, 0.5 m half width in x.
+        assert_relative_eq!(w.obstacles()[1].distance(v(7.0, 0.0)), 1.5, epsilon = 1e-12);
+        assert_relative_eq!(w.obstacles()[1].distance(v(5.0, 3.0)), 2.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn clockwise_polygon_is_stored_ccw_and_non_convex_rejected() {
+        let w = world();
+        let ObstacleShape::Polygon { points } = w.obstacles()[2].shape() else { panic!() };
+        assert!(signed_area(points) > 0.0);
+        let err =
+            Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(2.0, 0.0), v(0.5, 0.5), v(0.0, 2.0)] })
+                .unwrap_err();
+        assert!(err.to_string().contains("not strictly convex"), "{err}");
+        assert!(Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)] }).is_err());
+    }
+
+    #[test]
+    fn segment_distance_matches_sampling() {
+        let w = world();
+        let (a, b) = (v(-3.0, 2.0), v(3.0, 2.0));
+        assert_relative_eq!(w.segment_distance(a, b), 1.0, epsilon = 1e-9);
+        let sampled = sample_segment_distance(v(-6.0, 4.0), v(8.0, -3.0), |q| w.distance(q));
+        assert!(w.segment_distance(v(-6.0, 4.0), v(8.0, -3.0)) <= sampled + 1e-12);
+        assert_eq!(w.segment_distance(v(-3.0, 0.0), v(3.0, 0.0)), 0.0);
+    }
+
+    #[test]
+    fn for_each_within_reports_only_near_obstacles() {
+        let w = world();
+        let mut seen = vec![];
+        w.for_each_within(v(2.5, 0.0), 2.0, |c| seen.push(c.obstacle));
+        // The rectangle is exactly 2.0 m away: outside a range of 2.0, inside 2.1.
+        assert_eq!(seen, vec![0]);
+        seen.clear();
+        w.for_each_within(v(2.5, 0.0), 2.1, |c| seen.push(c.obstacle));
+        assert_eq!(seen, vec![0, 1]);
+        assert!(w.in_obstacle(v(5.0, 0.9)));
+        assert!(!w.in_obstacle(v(5.6, 0.0)));
+    }
+
+    #[test]
+    fn inflated_outline_keeps_margin() {
+        let w = world();
+        for o in w.obstacles() {
+            for p in o.inflated_outline(0.5, 8) {
+                assert_relative_eq!(o.distance(p), 0.5, epsilon = 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_bounds_rejected() {
+        assert!(World::new(Aabb2::new(v(1.0, 0.0), v(0.0, 1.0)), vec![]).is_err());
+    }
+}
