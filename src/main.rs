@@ -1,1 +1,182 @@
-fn main() {}
+//! `herd`: the swarm-herding command line.
+//!
+//! Exit codes: 0 success; 2 invalid input (a scenario or batch file that does not parse or
+//! validate, bad command-line usage); 1 any other failure (no path found, a file that cannot
+//! be written).
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use herd_sim::{RunMode, RunObserver, RunReport, ScenarioError, SimError, load_scenario, run_scenario};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(name = "herd", version, about = "Swarm herding: leader-follower multi-robot navigation (Xu & Diaz-Mercado)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a scenario and print it with every default filled in.
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Layer 1 alone: plan the reference path, write path.csv and path.svg.
+    Plan {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (default: <output.dir>/<name>/).
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
+    },
+    /// Layers 1 and 2 alone: the leaders follow the reference; writes leaders.csv, path.csv.
+    Leaders {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (default: <output.dir>/<name>/).
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
+    },
+    /// The whole scheme: planner, leaders, followers; writes data, figures and the replay.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (default: <output.dir>/<name>/).
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
+        /// Do not write figures (overrides output.figures).
+        #[arg(long)]
+        no_figures: bool,
+        /// Do not write replay.html (overrides output.replay).
+        #[arg(long)]
+        no_replay: bool,
+    },
+}
+
+/// A progress bar on a terminal; nothing when stderr is not one.
+struct Progress {
+    bar: Option<ProgressBar>,
+    started: std::time::Instant,
+}
+
+impl Progress {
+    fn new(t_max_s: f64) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new((t_max_s * 1000.0).round() as u64);
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} [{bar:40}] t = {msg} {elapsed_precise} eta {eta}")
+                    .expect("valid template")
+                    .progress_chars("=> "),
+            );
+            bar
+        });
+        Self { bar, started: std::time::Instant::now() }
+    }
+}
+
+impl RunObserver for Progress {
+    fn progress(&mut self, t_s: f64, t_max_s: f64, steps: u64) {
+        if let Some(bar) = &self.bar {
+            let rate = steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position((t_s * 1000.0).round() as u64);
+            bar.set_message(format!("{t_s:.2}/{t_max_s:.1} s, {rate:.0} steps/s"));
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn print_summary(report: &RunReport, dir: &std::path::Path) {
+    let s = &report.summary;
+    let m = &s.metrics;
+    let opt = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{v:.4}"));
+    println!("run `{}`: {} ({})", s.name, s.status.as_str(), s.reason);
+    println!("  {:<28} {:>12}", "simulated time [s]", format!("{:.3}", s.sim_time_s));
+    println!("  {:<28} {:>12}", "steps", s.steps);
+    println!("  {:<28} {:>12}", "wall time [s]", format!("{:.3}", s.wall_time_s));
+    println!("  {:<28} {:>12}", "real-time factor", format!("{:.1}", s.sim_time_s / s.wall_time_s.max(1e-9)));
+    println!("  {:<28} {:>12}", "tracking error max [m]", format!("{:.4}", m.tracking_error_max_m));
+    println!("  {:<28} {:>12}", "tracking error final [m]", format!("{:.4}", m.tracking_error_final_m));
+    println!("  {:<28} {:>12}", "coverage error initial", opt(m.coverage_error_initial));
+    println!("  {:<28} {:>12}", "coverage error final", opt(m.coverage_error_final));
+    println!("  {:<28} {:>12}", "max strain (bound 0.1716)", format!("{:.4}", m.max_strain));
+    println!("  {:<28} {:>12}", "min leader clearance [m]", opt(m.min_leader_clearance_m));
+    println!("  {:<28} {:>12}", "max followers outside", m.max_followers_outside);
+    println!("outputs in {}", dir.display());
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            let invalid_input = err.chain().any(|e| {
+                e.downcast_ref::<ScenarioError>().is_some() || matches!(e.downcast_ref::<SimError>(), Some(SimError::Invalid(_)))
+            });
+            if invalid_input {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Check { scenario } => {
+            let loaded = load_scenario(&scenario)?;
+            print!("{}", loaded.resolved_toml());
+            Ok(())
+        }
+        Command::Plan { scenario, out } => {
+            let loaded = load_scenario(&scenario)?;
+            let dir = out.unwrap_or_else(|| loaded.default_run_dir());
+            let report = herd_sim::plan::run_plan(&loaded, &dir)
+                .with_context(|| format!("{}: planning with planner.kind = {:?}", scenario.display(), loaded.config.planner.kind))?;
+            let path = report.planned.trajectory.path();
+            println!(
+                "planned {:.2} m ({} grid points, {} waypoints), {:.1} s at {} m/s",
+                path.length(),
+                report.planned.grid_path.len(),
+                report.planned.waypoints.len(),
+                report.planned.trajectory.duration_s(),
+                loaded.config.planner.speed_mps
+            );
+            for f in &report.files {
+                println!("wrote {}", f.display());
+            }
+            Ok(())
+        }
+        Command::Leaders { scenario, out } => simulate(scenario, out, RunMode::LeadersOnly, false, false),
+        Command::Run { scenario, out, no_figures, no_replay } => simulate(scenario, out, RunMode::Full, no_figures, no_replay),
+    }
+}
+
+fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: bool, no_replay: bool) -> Result<()> {
+    let mut loaded = load_scenario(&scenario)?;
+    if mode == RunMode::LeadersOnly {
+        loaded.config.output.figures = false;
+        loaded.config.output.replay = false;
+    }
+    loaded.config.output.figures &= !no_figures;
+    loaded.config.output.replay &= !no_replay;
+    let dir = out.unwrap_or_else(|| loaded.default_run_dir());
+    let mut progress = Progress::new(loaded.config.sim.t_max_s);
+    let report = run_scenario(&loaded, &dir, mode, &mut progress).with_context(|| format!("{}", scenario.display()))?;
+    drop(progress);
+    print_summary(&report, &dir);
+    Ok(())
+}

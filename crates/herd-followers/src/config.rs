@@ -1,0 +1,321 @@
+//! `[followers]`: the scenario table of the follower layer.
+//!
+//! Parsed once by serde (`deny_unknown_fields` everywhere), then [`FollowersConfig::validate`]
+//! checks values and names the offending key relative to `[followers]`
+//! (e.g. `density.components[1].sigma`).
+
+use herd_core::InvalidKey;
+use herd_core::error::{require_finite, require_positive};
+use serde::{Deserialize, Serialize};
+
+/// Upper limit on `count` (follower ids are stored as `u32`).
+pub const MAX_FOLLOWERS: usize = 10_000_000;
+
+/// How followers are placed at t = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitKind {
+    /// Uniform in the virtual rectangle Q̃, mapped to the world by the mesh maps.
+    #[default]
+    RandomInDomain,
+    /// A near-square grid of cell centres in Q̃, mapped to the world.
+    Grid,
+    /// `positions = [[x, y], ...]`, world frame; exactly `count` of them.
+    Explicit,
+}
+
+/// The coverage law used in the virtual rectangle (MATH.md §5.3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawKind {
+    /// `p̃̇ = K (C̃ − p̃)`.
+    Lloyd,
+    /// `p̃̇ = (I + ∂C/∂p) K e`: the paper's decentralised one-hop law.
+    #[default]
+    TvdD1,
+    /// `p̃̇ = (I − ∂C/∂p)⁻¹ K e` by a sparse LU solve, with a conditioning safeguard.
+    TvdC,
+    /// `p̃̇_i = (I − ∂C_i/∂p_i)⁻¹ K e_i`: the paper's displayed per-agent form.
+    BlockJacobi,
+}
+
+/// The map between a physical mesh and its virtual square.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransformKind {
+    /// Piecewise perspective (homography) maps, as in the paper.
+    #[default]
+    Perspective,
+    /// Piecewise bilinear maps: continuous across rungs, inverse by Newton's method.
+    Bilinear,
+}
+
+/// `density.kind`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DensityKind {
+    /// φ ≡ 1.
+    #[default]
+    Uniform,
+    /// φ(q) = Σ_k weight_k · N(q; mean_k, sigma_k² I) (normalised isotropic Gaussians).
+    GaussianMixture,
+}
+
+/// One `density.components` entry (virtual-domain coordinates).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianComponentConfig {
+    /// Mean `[u, v]` in the virtual rectangle, metres.
+    pub mean: [f64; 2],
+    /// Standard deviation, metres (> 0).
+    pub sigma: f64,
+    /// Mixture weight (> 0); default 1.
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// `[followers.density]`: the virtual-domain density φ.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DensityConfig {
+    /// `uniform` (default) or `gaussian-mixture`.
+    #[serde(default)]
+    pub kind: DensityKind,
+    /// Components of a `gaussian-mixture`; must be empty for `uniform`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub components: Vec<GaussianComponentConfig>,
+}
+
+/// `[followers]`.
+///
+/// `Default` (also what an empty table parses to, except `max_speed_mps`, see there):
+/// `count = 20`, `init = "random-in-domain"`, `law = "tvd-d1"`, `gain = 2.0`,
+/// `transform = "perspective"`, `max_speed_mps = 3.0`, `update_period_s = 0.005`,
+/// uniform density.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FollowersConfig {
+    /// Number of followers N (1..=10 000 000).
+    #[serde(default = "FollowersConfig::default_count")]
+    pub count: usize,
+    /// Initial placement.
+    #[serde(default)]
+    pub init: InitKind,
+    /// World-frame positions, required exactly when `init = "explicit"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub positions: Option<Vec<[f64; 2]>>,
+    /// Coverage law.
+    #[serde(default)]
+    pub law: LawKind,
+    /// Coverage gain K, 1/s (> 0).
+    #[serde(default = "FollowersConfig::default_gain")]
+    pub gain: f64,
+    /// Mesh map.
+    #[serde(default)]
+    pub transform: TransformKind,
+    /// World speed limit, m/s (> 0). A missing key means *no limit*; `Default` uses 3.0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed_mps: Option<f64>,
+    /// Zero-order-hold period between coverage updates, seconds (> 0). Used by the
+    /// integration crate to decide when to call [`crate::Coverage::update`].
+    #[serde(default = "FollowersConfig::default_update_period")]
+    pub update_period_s: f64,
+    /// Virtual-domain density.
+    #[serde(default)]
+    pub density: DensityConfig,
+}
+
+impl FollowersConfig {
+    /// Default follower count (the paper's figure caption).
+    pub const DEFAULT_COUNT: usize = 20;
+    /// Default gain K, 1/s.
+    pub const DEFAULT_GAIN: f64 = 2.0;
+    /// Default speed limit used by `Default`, m/s.
+    pub const DEFAULT_MAX_SPEED_MPS: f64 = 3.0;
+    /// Default ZOH period, s.
+    pub const DEFAULT_UPDATE_PERIOD_S: f64 = 0.005;
+
+    fn default_count() -> usize {
+        Self::DEFAULT_COUNT
+    }
+    fn default_gain() -> f64 {
+        Self::DEFAULT_GAIN
+    }
+    fn default_update_period() -> f64 {
+        Self::DEFAULT_UPDATE_PERIOD_S
+    }
+
+    /// Checks every value; key paths are relative to `[followers]`.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        if self.count == 0 || self.count > MAX_FOLLOWERS {
+            return Err(InvalidKey::new("count", format!("must be in 1..={MAX_FOLLOWERS}, got {}", self.count)));
+        }
+        match (self.init, &self.positions) {
+            (InitKind::Explicit, None) => {
+                return Err(InvalidKey::new("positions", "missing: init = \"explicit\" needs it"));
+            }
+            (InitKind::Explicit, Some(pts)) => {
+                if pts.len() != self.count {
+                    return Err(InvalidKey::new(
+                        "positions",
+                        format!("{} positions given, but count = {}", pts.len(), self.count),
+                    ));
+                }
+                for (i, p) in pts.iter().enumerate() {
+                    require_finite(&format!("positions[{i}][0]"), p[0])?;
+                    require_finite(&format!("positions[{i}][1]"), p[1])?;
+                }
+            }
+            (other, Some(_)) => {
+                let name = match other {
+                    InitKind::Grid => "grid",
+                    _ => "random-in-domain",
+                };
+                return Err(InvalidKey::new(
+                    "positions",
+                    format!("not used by init = \"{name}\" (only init = \"explicit\" takes positions)"),
+                ));
+            }
+            (_, None) => {}
+        }
+        require_positive("gain", self.gain)?;
+        if let Some(v) = self.max_speed_mps {
+            require_positive("max_speed_mps", v)?;
+        }
+        require_positive("update_period_s", self.update_period_s)?;
+        match self.density.kind {
+            DensityKind::Uniform => {
+                if !self.density.components.is_empty() {
+                    return Err(InvalidKey::new(
+                        "density.components",
+                        format!(
+                            "{} components given, but kind = \"uniform\" takes none",
+                            self.density.components.len()
+                        ),
+                    ));
+                }
+            }
+            DensityKind::GaussianMixture => {
+                if self.density.components.is_empty() {
+                    return Err(InvalidKey::new(
+                        "density.components",
+                        "missing: kind = \"gaussian-mixture\" needs at least one component",
+                    ));
+                }
+                for (i, c) in self.density.components.iter().enumerate() {
+                    let at = format!("density.components[{i}]");
+                    require_finite(&format!("{at}.mean[0]"), c.mean[0])?;
+                    require_finite(&format!("{at}.mean[1]"), c.mean[1])?;
+                    require_positive(&format!("{at}.sigma"), c.sigma)?;
+                    require_positive(&format!("{at}.weight"), c.weight)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for FollowersConfig {
+    fn default() -> Self {
+        Self {
+            count: Self::DEFAULT_COUNT,
+            init: InitKind::RandomInDomain,
+            positions: None,
+            law: LawKind::TvdD1,
+            gain: Self::DEFAULT_GAIN,
+            transform: TransformKind::Perspective,
+            max_speed_mps: Some(Self::DEFAULT_MAX_SPEED_MPS),
+            update_period_s: Self::DEFAULT_UPDATE_PERIOD_S,
+            density: DensityConfig::default(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_table_parses_to_defaults_without_speed_limit() {
+        let cfg: FollowersConfig = toml::from_str("").unwrap();
+        let expected = FollowersConfig { max_speed_mps: None, ..FollowersConfig::default() };
+        assert_eq!(cfg, expected);
+        assert!(cfg.validate().is_ok());
+        assert_eq!(FollowersConfig::default().max_speed_mps, Some(3.0));
+    }
+
+    #[test]
+    fn full_table_round_trips() {
+        let text = r#"
+            count = 3
+            init = "explicit"
+            positions = [[0.1, 0.2], [0.3, 0.4], [0.5, 0.6]]
+            law = "tvd-c"
+            gain = 1.5
+            transform = "bilinear"
+            max_speed_mps = 2.0
+            update_period_s = 0.01
+            [density]
+            kind = "gaussian-mixture"
+            components = [{ mean = [1.0, 0.5], sigma = 0.3, weight = 2.0 }, { mean = [3.0, 0.5], sigma = 0.4 }]
+        "#;
+        let cfg: FollowersConfig = toml::from_str(text).unwrap();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.law, LawKind::TvdC);
+        assert_eq!(cfg.transform, TransformKind::Bilinear);
+        assert_eq!(cfg.density.components[1].weight, 1.0);
+        let back: FollowersConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+        assert_eq!(back, cfg);
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected() {
+        assert!(toml::from_str::<FollowersConfig>("cuont = 3").is_err());
+        assert!(toml::from_str::<FollowersConfig>("[density]\nkind = \"uniform\"\nsigma = 1").is_err());
+        assert!(toml::from_str::<FollowersConfig>("law = \"tvd-x\"").is_err());
+    }
+
+    #[test]
+    fn validation_names_the_offending_key() {
+        let mut cfg = FollowersConfig {
+            density: DensityConfig {
+                kind: DensityKind::GaussianMixture,
+                components: vec![
+                    GaussianComponentConfig { mean: [1.0, 0.5], sigma: 0.3, weight: 1.0 },
+                    GaussianComponentConfig { mean: [2.0, 0.5], sigma: -0.1, weight: 1.0 },
+                ],
+            },
+            ..FollowersConfig::default()
+        };
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(e.key, "density.components[1].sigma");
+        assert!(e.message.contains("-0.1"), "{e}");
+        cfg.density = DensityConfig::default();
+        cfg.init = InitKind::Explicit;
+        assert_eq!(cfg.validate().unwrap_err().key, "positions");
+        cfg.positions = Some(vec![[0.0, 0.0]; 3]);
+        let e = cfg.validate().unwrap_err();
+        assert!(e.message.contains("3 positions given, but count = 20"), "{e}");
+        cfg.init = InitKind::Grid;
+        assert_eq!(cfg.validate().unwrap_err().key, "positions");
+        cfg.positions = None;
+        cfg.gain = 0.0;
+        assert_eq!(cfg.validate().unwrap_err().key, "gain");
+        cfg.gain = 2.0;
+        cfg.count = 0;
+        assert_eq!(cfg.validate().unwrap_err().key, "count");
+        cfg.count = 5;
+        cfg.max_speed_mps = Some(f64::NAN);
+        assert_eq!(cfg.validate().unwrap_err().key, "max_speed_mps");
+        cfg.max_speed_mps = None;
+        cfg.update_period_s = -1.0;
+        assert_eq!(cfg.validate().unwrap_err().key, "update_period_s");
+        cfg.update_period_s = 0.005;
+        cfg.density.components.push(GaussianComponentConfig { mean: [0.0, 0.0], sigma: 1.0, weight: 1.0 });
+        assert_eq!(cfg.validate().unwrap_err().key, "density.components");
+    }
+}

@@ -1,0 +1,356 @@
+//! The stateful follower controller that the integration crate drives.
+
+use crate::config::{FollowersConfig, InitKind, LawKind, MAX_FOLLOWERS};
+use crate::density::Density;
+use crate::error::FollowerError;
+use crate::laws::{LawOutcome, LawSolver};
+use crate::location::DomainMaps;
+use crate::voronoi::VoronoiCells;
+use herd_core::{LeaderDomain, Vec2};
+use rand::Rng;
+
+/// Generators are clipped this fraction of ℓ inside the open rectangle.
+pub const CLIP_MARGIN_FRACTION: f64 = 1e-9;
+const NO_MESH: u32 = u32::MAX;
+
+/// One follower as the recorder sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowerLocation {
+    /// Mesh number 1..=M/2−1 holding the follower, or 0 when it is outside the domain.
+    pub mesh: usize,
+    /// Mesh number (1-based) whose map gave `p_virtual` (the nearest mesh when outside).
+    pub map_mesh: usize,
+    /// Virtual coordinates (u, v) by that map, not clipped.
+    pub p_virtual: Vec2,
+}
+
+/// Metrics of one evaluation, all in the virtual rectangle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CoverageMetrics {
+    /// E_c = Σ ‖C̃_i − p̃_i‖ (p̃_i unclipped).
+    pub e_c: f64,
+    /// Σ ‖C̃_i − p̃_i‖².
+    pub e_c_squared: f64,
+    /// Followers outside the physical domain.
+    pub outside: usize,
+    /// Largest tangential jump of the piecewise homography across a rung (m in Q̃).
+    pub max_rung_jump_m: f64,
+    /// Generator moves needed to separate coincident followers.
+    pub separated: usize,
+}
+
+/// What one [`Coverage::update`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// Metrics at the state the commands were computed for.
+    pub metrics: CoverageMetrics,
+    /// `tvd-c` diagnostics.
+    pub law: LawOutcome,
+    /// Followers whose world speed was saturated.
+    pub saturated: usize,
+}
+
+/// Follower coverage of the leaders' domain (MATH.md §4–§6).
+///
+/// Per coverage period: [`Coverage::update`] at the current leader state computes and holds
+/// the world velocity commands; [`Coverage::advance`] integrates them (explicit Euler) for any
+/// number of smaller steps. [`Coverage::locate_all`] and [`Coverage::evaluate`] are for
+/// recording and change neither commands nor the mesh-hysteresis state.
+#[derive(Debug)]
+pub struct Coverage {
+    law: LawKind,
+    gain: f64,
+    max_speed_mps: Option<f64>,
+    density: Density,
+    maps: DomainMaps,
+    positions: Vec<Vec2>,
+    velocities: Vec<Vec2>,
+    mesh_state: Vec<u32>,
+    scratch_state: Vec<u32>,
+    locations: Vec<FollowerLocation>,
+    p_virtual: Vec<Vec2>,
+    offsets: Vec<Vec2>,
+    generators: Vec<Vec2>,
+    v_virtual: Vec<Vec2>,
+    cells: VoronoiCells,
+    solver: LawSolver,
+    report: StepReport,
+    evaluation: CoverageMetrics,
+}
+
+impl Coverage {
+    /// Validates `cfg` and places `cfg.count` followers in `domain`: uniform random in Q̃ (from
+    /// `rng`), a grid in Q̃, or the explicit world positions, mapped to the world.
+    pub fn new<R: Rng + ?Sized>(
+        cfg: &FollowersConfig,
+        domain: &dyn LeaderDomain,
+        rng: &mut R,
+    ) -> Result<Self, FollowerError> {
+        cfg.validate()?;
+        let mut maps = DomainMaps::new(cfg.transform);
+        maps.rebuild(domain)?;
+        let rect = maps.rect();
+        let n = cfg.count;
+        let mut virt = Vec::with_capacity(n);
+        let positions: Vec<Vec2> = match cfg.init {
+            InitKind::Explicit => {
+                let pts = cfg.positions.as_deref().unwrap_or_default();
+                pts.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+            }
+            InitKind::RandomInDomain => {
+                for _ in 0..n {
+                    let u = rng.random::<f64>() * rect.width;
+                    let v = rng.random::<f64>() * rect.height;
+                    virt.push(Vec2::new(u, v));
+                }
+                virt.iter().map(|&p| maps.to_world(maps.mesh_of_u(p.x), p).unwrap_or(p)).collect()
+            }
+            InitKind::Grid => {
+                virt.extend(grid_points(n, rect.width, rect.height));
+                virt.iter().map(|&p| maps.to_world(maps.mesh_of_u(p.x), p).unwrap_or(p)).collect()
+            }
+        };
+        let mut me = Self::with_maps(cfg, maps, positions)?;
+        if !virt.is_empty() {
+            for (s, p) in me.mesh_state.iter_mut().zip(&virt) {
+                *s = me.maps.mesh_of_u(p.x) as u32;
+            }
+        }
+        Ok(me)
+    }
+
+    /// Like [`Coverage::new`] with explicit world positions (`cfg.init` and `cfg.count` are
+    /// ignored; `cfg` is otherwise validated).
+    pub fn from_world_positions(
+        cfg: &FollowersConfig,
+        domain: &dyn LeaderDomain,
+        positions: Vec<Vec2>,
+    ) -> Result<Self, FollowerError> {
+        let cfg = FollowersConfig {
+            count: positions.len().clamp(1, MAX_FOLLOWERS),
+            init: InitKind::RandomInDomain,
+            positions: None,
+            ..cfg.clone()
+        };
+        cfg.validate()?;
+        if positions.is_empty() || positions.len() > MAX_FOLLOWERS {
+            return Err(FollowerError::PositionCount { given: positions.len(), expected: cfg.count });
+        }
+        let mut maps = DomainMaps::new(cfg.transform);
+        maps.rebuild(domain)?;
+        Self::with_maps(&cfg, maps, positions)
+    }
+
+    fn with_maps(cfg: &FollowersConfig, maps: DomainMaps, positions: Vec<Vec2>) -> Result<Self, FollowerError> {
+        let n = positions.len();
+        check_finite(&positions)?;
+        let mut me = Self {
+            law: cfg.law,
+            gain: cfg.gain,
+            max_speed_mps: cfg.max_speed_mps,
+            density: Density::from_config(&cfg.density),
+            maps,
+            positions,
+            velocities: vec![Vec2::zeros(); n],
+            mesh_state: vec![NO_MESH; n],
+            scratch_state: vec![NO_MESH; n],
+            locations: Vec::with_capacity(n),
+            p_virtual: Vec::with_capacity(n),
+            offsets: Vec::with_capacity(n),
+            generators: Vec::with_capacity(n),
+            v_virtual: vec![Vec2::zeros(); n],
+            cells: VoronoiCells::new(),
+            solver: LawSolver::new(),
+            report: StepReport::default(),
+            evaluation: CoverageMetrics::default(),
+        };
+        let mut state = std::mem::take(&mut me.mesh_state);
+        me.locate_into(&mut state);
+        me.mesh_state = state;
+        Ok(me)
+    }
+
+    /// Replaces the density (e.g. a custom quadrature order).
+    pub fn set_density(&mut self, density: Density) {
+        self.density = density;
+    }
+
+    /// Number of followers N.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Always false (N ≥ 1).
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// Follower positions, world frame.
+    pub fn positions_world(&self) -> &[Vec2] {
+        &self.positions
+    }
+
+    /// The held velocity commands, world frame (zero before the first update).
+    pub fn velocities_world(&self) -> &[Vec2] {
+        &self.velocities
+    }
+
+    /// The maps of the last update / evaluation.
+    pub fn maps(&self) -> &DomainMaps {
+        &self.maps
+    }
+
+    /// The Voronoi data of the last update or evaluation (cells in Q̃, centroids, ∂C/∂p).
+    pub fn cells(&self) -> &VoronoiCells {
+        &self.cells
+    }
+
+    /// The clipped Voronoi cell of follower `i` in Q̃ from the last update or evaluation.
+    pub fn cell_virtual(&self, i: usize) -> &[Vec2] {
+        self.cells.cell(i)
+    }
+
+    /// The report of the last [`Coverage::update`].
+    pub fn last_report(&self) -> &StepReport {
+        &self.report
+    }
+
+    /// The locations of the last update, [`Coverage::locate_all`] or [`Coverage::evaluate`].
+    pub fn locations(&self) -> &[FollowerLocation] {
+        &self.locations
+    }
+
+    /// One coverage step at the current state: locate, map, cells, centroids, ∂C/∂p, law, map
+    /// back. The world velocity commands are held until the next update.
+    pub fn update(&mut self, domain: &dyn LeaderDomain) -> Result<&StepReport, FollowerError> {
+        self.maps.rebuild(domain)?;
+        check_finite(&self.positions)?;
+        let mut state = std::mem::take(&mut self.mesh_state);
+        let outside = self.locate_into(&mut state);
+        self.mesh_state = state;
+        let rect = self.maps.rect();
+        self.cells.compute(&self.generators, rect, &self.density, self.law != LawKind::Lloyd)?;
+        let law = self.solver.apply(self.law, self.gain, &self.cells, &mut self.v_virtual);
+        let mut saturated = 0;
+        for i in 0..self.positions.len() {
+            let loc = self.locations[i];
+            let p_v = self.p_virtual[i];
+            // Clipped or separated generators: pull the follower to its generator.
+            let v_v = self.v_virtual[i] + (self.cells.generators()[i] - p_v) * self.gain;
+            let map = self.maps.map(loc.map_mesh - 1).expect("locate_into returns valid meshes");
+            let mut v = map.world_velocity(p_v, v_v) - self.offsets[i] * self.gain;
+            if let Some(vmax) = self.max_speed_mps {
+                let s = v.norm();
+                if s > vmax {
+                    v *= vmax / s;
+                    saturated += 1;
+                }
+            }
+            if !(v.x.is_finite() && v.y.is_finite()) {
+                v = Vec2::zeros();
+            }
+            self.velocities[i] = v;
+        }
+        self.report = StepReport { metrics: self.metrics(outside), law, saturated };
+        Ok(&self.report)
+    }
+
+    /// Explicit Euler with the held commands: `p += dt ṗ`.
+    pub fn advance(&mut self, dt_s: f64) -> Result<(), FollowerError> {
+        if !(dt_s.is_finite() && dt_s >= 0.0) {
+            return Err(FollowerError::BadTimeStep(dt_s));
+        }
+        for (p, v) in self.positions.iter_mut().zip(&self.velocities) {
+            *p += v * dt_s;
+        }
+        Ok(())
+    }
+
+    /// Locates every follower in `domain` now (mesh number or 0, virtual u, v), without
+    /// touching the commands or the hysteresis state. Cheap: no Voronoi computation.
+    pub fn locate_all(&mut self, domain: &dyn LeaderDomain) -> Result<&[FollowerLocation], FollowerError> {
+        self.maps.rebuild(domain)?;
+        let mut state = std::mem::take(&mut self.scratch_state);
+        state.clone_from(&self.mesh_state);
+        self.locate_into(&mut state);
+        self.scratch_state = state;
+        Ok(&self.locations)
+    }
+
+    /// Metrics and cells at the current state, for recording, without changing the commands
+    /// or the hysteresis state. Afterwards [`Coverage::locations`] and
+    /// [`Coverage::cell_virtual`] describe this state.
+    pub fn evaluate(&mut self, domain: &dyn LeaderDomain) -> Result<&CoverageMetrics, FollowerError> {
+        self.maps.rebuild(domain)?;
+        check_finite(&self.positions)?;
+        let mut state = std::mem::take(&mut self.scratch_state);
+        state.clone_from(&self.mesh_state);
+        let outside = self.locate_into(&mut state);
+        self.scratch_state = state;
+        self.cells.compute(&self.generators, self.maps.rect(), &self.density, false)?;
+        self.evaluation = self.metrics(outside);
+        Ok(&self.evaluation)
+    }
+
+    fn metrics(&self, outside: usize) -> CoverageMetrics {
+        let (mut e, mut e2) = (0.0, 0.0);
+        for (c, p) in self.cells.centroids().iter().zip(&self.p_virtual) {
+            let d = (c - p).norm_squared();
+            e += d.sqrt();
+            e2 += d;
+        }
+        CoverageMetrics {
+            e_c: e,
+            e_c_squared: e2,
+            outside,
+            max_rung_jump_m: self.maps.max_rung_jump(),
+            separated: self.cells.separated(),
+        }
+    }
+
+    /// Fills locations, virtual positions, offsets and clipped generators; returns the number
+    /// of followers outside. `state` is the hysteresis memory, updated in place.
+    fn locate_into(&mut self, state: &mut [u32]) -> usize {
+        let rect = self.maps.rect();
+        let margin = CLIP_MARGIN_FRACTION * self.maps.spacing();
+        self.locations.clear();
+        self.p_virtual.clear();
+        self.offsets.clear();
+        self.generators.clear();
+        let mut outside = 0;
+        for (p, s) in self.positions.iter().zip(state.iter_mut()) {
+            let prev = (*s != NO_MESH).then_some(*s as usize);
+            let loc = self.maps.locate(*p, prev);
+            *s = loc.mesh as u32;
+            if !loc.inside {
+                outside += 1;
+            }
+            self.locations.push(FollowerLocation {
+                mesh: if loc.inside { loc.mesh + 1 } else { 0 },
+                map_mesh: loc.mesh + 1,
+                p_virtual: loc.p_virtual,
+            });
+            self.p_virtual.push(loc.p_virtual);
+            self.offsets.push(loc.world_offset);
+            self.generators.push(rect.clip_open(loc.p_virtual, margin));
+        }
+        outside
+    }
+}
+
+fn check_finite(positions: &[Vec2]) -> Result<(), FollowerError> {
+    match positions.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        Some(index) => Err(FollowerError::NonFiniteFollower { index, x: positions[index].x, y: positions[index].y }),
+        None => Ok(()),
+    }
+}
+
+/// `n` cell centres of a near-square grid over `[0, width] × [0, height]`, row by row.
+pub fn grid_points(n: usize, width: f64, height: f64) -> impl Iterator<Item = Vec2> {
+    let cols = ((n as f64 * width / height).sqrt().round() as usize).clamp(1, n.max(1));
+    let rows = n.div_ceil(cols).max(1);
+    (0..n).map(move |k| {
+        let (r, c) = (k / cols, k % cols);
+        Vec2::new((c as f64 + 0.5) * width / cols as f64, (r as f64 + 0.5) * height / rows as f64)
+    })
+}

@@ -1,0 +1,180 @@
+//! The `[leaders]` table of a scenario.
+
+use herd_core::InvalidKey;
+use herd_core::error::{require_finite, require_non_negative, require_positive};
+use serde::{Deserialize, Serialize};
+
+/// Largest accepted `count` (a guard against absurd allocations from a typo).
+pub const MAX_LEADERS: usize = 1_000_000;
+
+/// How the dashpot of each edge acts (MATH.md §2.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DamperKind {
+    /// `d_kl = −c (ẋ_k − ẋ_l)`: the paper's damper, on the full relative velocity. It also
+    /// resists rigid rotation of the body.
+    #[default]
+    Isotropic,
+    /// `d_kl = −c ((ẋ_k − ẋ_l)·n_kl) n_kl`: a dashpot along the edge only.
+    Axial,
+}
+
+/// Time integrator of the leader dynamics (MATH.md §7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// `v ← v + dt a(x, v); x ← x + dt v` (symplectic Euler), `"semi-implicit-euler"`.
+    #[default]
+    SemiImplicitEuler,
+    /// Classical fourth-order Runge–Kutta, `"rk4"`.
+    Rk4,
+}
+
+/// `[leaders]`: the ladder and its gains.
+///
+/// Every key is optional; a missing key takes the value of [`LeadersConfig::default`],
+/// which is MATH.md §7's table. Unknown keys are an error.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LeadersConfig {
+    /// Number of leaders M (even, ≥ 4); M/2 rows, M/2 − 1 meshes. Default 10.
+    pub count: usize,
+    /// Rest spacing l0 of rails and rungs, metres (diagonals rest at √2·l0). Default 1.0.
+    pub spacing_m: f64,
+    /// Mass m of each leader, kg. Default 1.0.
+    pub mass_kg: f64,
+    /// Spring stiffness κ, N/m. Default 200.
+    pub stiffness: f64,
+    /// Damping constant c, N·s/m. Default 4.
+    pub damping: f64,
+    /// Damper model, `"isotropic"` (paper) or `"axial"`. Default isotropic.
+    pub damper: DamperKind,
+    /// Friction k3, N·s/m, on every leader. Default 0.5.
+    pub friction: f64,
+    /// Head velocity-servo gain k_v, 1/s. Default 5.
+    pub tracking_servo: f64,
+    /// Position feedback k2 in `v_ref = Γ̇ + k2 (Γ − c_x)`, 1/s. Default 1.
+    pub tracking_gain: f64,
+    /// Orienting stiffness k4, N/m (with the unit tangent τ). Default 50.
+    pub orienting_gain: f64,
+    /// Sensing gain k1, N·m². Default 0.5.
+    pub sensing_gain: f64,
+    /// Safe distance δ, metres; the sensing force saturates at `max_sensing_force` for d ≤ δ.
+    /// Default 0.2.
+    pub safe_distance_m: f64,
+    /// Sensing range R_s, metres (> δ); obstacles farther away exert no force. Default 1.0.
+    pub sensing_range_m: f64,
+    /// Saturation F_max of the sensing force, N. Default 20 (≈ 0.1 κ l0).
+    pub max_sensing_force: f64,
+    /// `"semi-implicit-euler"` (default) or `"rk4"`.
+    pub integrator: IntegratorKind,
+    /// Initial perturbation, metres: each leader's rest position is offset by a seeded random
+    /// vector drawn **uniformly from the disk of this radius** (so this is the maximum offset,
+    /// not a standard deviation). Default 0 (start exactly at rest).
+    pub init_perturbation_m: f64,
+}
+
+impl Default for LeadersConfig {
+    /// MATH.md §7: M = 10, l0 = 1 m, m = 1 kg, κ = 200 N/m, c = 4 N·s/m (isotropic),
+    /// k3 = 0.5, k_v = 5, k2 = 1, k4 = 50, k1 = 0.5, δ = 0.2 m, R_s = 1 m, F_max = 20 N,
+    /// semi-implicit Euler, no initial perturbation.
+    fn default() -> Self {
+        Self {
+            count: 10,
+            spacing_m: 1.0,
+            mass_kg: 1.0,
+            stiffness: 200.0,
+            damping: 4.0,
+            damper: DamperKind::Isotropic,
+            friction: 0.5,
+            tracking_servo: 5.0,
+            tracking_gain: 1.0,
+            orienting_gain: 50.0,
+            sensing_gain: 0.5,
+            safe_distance_m: 0.2,
+            sensing_range_m: 1.0,
+            max_sensing_force: 20.0,
+            integrator: IntegratorKind::SemiImplicitEuler,
+            init_perturbation_m: 0.0,
+        }
+    }
+}
+
+impl LeadersConfig {
+    /// Checks every key; errors name the key relative to `[leaders]` and the offending value.
+    ///
+    /// Gains may be 0 (which switches their term off, e.g. for the homogeneous system of
+    /// Proposition 1); `spacing_m`, `mass_kg`, `stiffness` and `sensing_range_m` must be > 0.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        if self.count < 4 || !self.count.is_multiple_of(2) {
+            return Err(InvalidKey::new("count", format!("must be even and >= 4, got {}", self.count)));
+        }
+        if self.count > MAX_LEADERS {
+            return Err(InvalidKey::new("count", format!("must be <= {MAX_LEADERS}, got {}", self.count)));
+        }
+        require_positive("spacing_m", self.spacing_m)?;
+        require_positive("mass_kg", self.mass_kg)?;
+        require_positive("stiffness", self.stiffness)?;
+        require_non_negative("damping", self.damping)?;
+        require_non_negative("friction", self.friction)?;
+        require_non_negative("tracking_servo", self.tracking_servo)?;
+        require_non_negative("tracking_gain", self.tracking_gain)?;
+        require_non_negative("orienting_gain", self.orienting_gain)?;
+        require_non_negative("sensing_gain", self.sensing_gain)?;
+        require_non_negative("safe_distance_m", self.safe_distance_m)?;
+        require_positive("sensing_range_m", self.sensing_range_m)?;
+        require_non_negative("max_sensing_force", self.max_sensing_force)?;
+        require_finite("init_perturbation_m", self.init_perturbation_m)?;
+        require_non_negative("init_perturbation_m", self.init_perturbation_m)?;
+        if self.safe_distance_m >= self.sensing_range_m {
+            return Err(InvalidKey::new(
+                "safe_distance_m",
+                format!("must be < sensing_range_m ({}), got {}", self.sensing_range_m, self.safe_distance_m),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_matches_math_table() {
+        let c = LeadersConfig::default();
+        c.validate().unwrap();
+        assert_eq!((c.count, c.stiffness, c.damping, c.max_sensing_force), (10, 200.0, 4.0, 20.0));
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let cases: Vec<(LeadersConfig, &str, &str)> = vec![
+            (LeadersConfig { count: 7, ..Default::default() }, "count", "must be even and >= 4, got 7"),
+            (LeadersConfig { count: 2, ..Default::default() }, "count", "got 2"),
+            (LeadersConfig { spacing_m: 0.0, ..Default::default() }, "spacing_m", "got 0"),
+            (LeadersConfig { mass_kg: f64::NAN, ..Default::default() }, "mass_kg", "finite"),
+            (LeadersConfig { stiffness: -1.0, ..Default::default() }, "stiffness", "got -1"),
+            (LeadersConfig { damping: -0.1, ..Default::default() }, "damping", "got -0.1"),
+            (LeadersConfig { friction: -2.0, ..Default::default() }, "friction", "got -2"),
+            (LeadersConfig { sensing_range_m: 0.0, ..Default::default() }, "sensing_range_m", "got 0"),
+            (
+                LeadersConfig { safe_distance_m: 1.5, ..Default::default() },
+                "safe_distance_m",
+                "must be < sensing_range_m (1), got 1.5",
+            ),
+            (LeadersConfig { max_sensing_force: -3.0, ..Default::default() }, "max_sensing_force", "got -3"),
+            (
+                LeadersConfig { init_perturbation_m: f64::INFINITY, ..Default::default() },
+                "init_perturbation_m",
+                "finite",
+            ),
+            (LeadersConfig { orienting_gain: -50.0, ..Default::default() }, "orienting_gain", "got -50"),
+        ];
+        for (cfg, key, msg) in cases {
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.key, key, "{err}");
+            assert!(err.message.contains(msg), "{err}");
+        }
+    }
+}

@@ -1,0 +1,292 @@
+//! The force on one leader, from its local view only (MATH.md §2).
+//!
+//! This module is the decentralised controller: [`leader_force`] sees a [`LocalView`] that
+//! holds the leader's own state, what its own sensor reports, the states of its graph
+//! neighbours (with the rest lengths of the joining springs) and, for the head leaders 1 and 2
+//! only, the reference. Nothing else of the network is reachable from it.
+
+use crate::config::{DamperKind, LeadersConfig};
+use herd_core::{Vec2, World};
+
+/// Gains and constants shared by all leaders (every robot is programmed with them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceParams {
+    /// m, kg.
+    pub mass_kg: f64,
+    /// κ, N/m.
+    pub stiffness: f64,
+    /// c, N·s/m.
+    pub damping: f64,
+    /// Isotropic or axial dashpot.
+    pub damper: DamperKind,
+    /// k3, N·s/m.
+    pub friction: f64,
+    /// k_v, 1/s.
+    pub tracking_servo: f64,
+    /// k2, 1/s.
+    pub tracking_gain: f64,
+    /// k4, N/m.
+    pub orienting_gain: f64,
+    /// k1, N·m².
+    pub sensing_gain: f64,
+    /// δ, m.
+    pub safe_distance_m: f64,
+    /// R_s, m.
+    pub sensing_range_m: f64,
+    /// F_max, N.
+    pub max_sensing_force: f64,
+    /// M (the head's feedforward supplies the friction and inertia of all M leaders).
+    pub leader_count: usize,
+}
+
+impl ForceParams {
+    /// The parameters of a (validated) config.
+    pub fn from_config(cfg: &LeadersConfig) -> Self {
+        Self {
+            mass_kg: cfg.mass_kg,
+            stiffness: cfg.stiffness,
+            damping: cfg.damping,
+            damper: cfg.damper,
+            friction: cfg.friction,
+            tracking_servo: cfg.tracking_servo,
+            tracking_gain: cfg.tracking_gain,
+            orienting_gain: cfg.orienting_gain,
+            sensing_gain: cfg.sensing_gain,
+            safe_distance_m: cfg.safe_distance_m,
+            sensing_range_m: cfg.sensing_range_m,
+            max_sensing_force: cfg.max_sensing_force,
+            leader_count: cfg.count,
+        }
+    }
+}
+
+/// A neighbour's state as leader k sees it, with the rest length of the joining spring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeighbourState {
+    /// Neighbour index, 0-based.
+    pub index: usize,
+    /// x_l, world frame.
+    pub position: Vec2,
+    /// ẋ_l, world frame.
+    pub velocity: Vec2,
+    /// l_kl, metres.
+    pub rest_length_m: f64,
+}
+
+/// What only the head leaders (1 and 2) receive: the reference, and which neighbour is the
+/// other head leader (its partner across the head rung).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadReference {
+    /// The other head leader (0 or 1); it must be among the neighbours.
+    pub partner: usize,
+    /// Γ(t).
+    pub position: Vec2,
+    /// Γ̇(t).
+    pub velocity: Vec2,
+    /// Γ̈(t).
+    pub acceleration: Vec2,
+    /// τ(t), the path tangent (normalised again here).
+    pub tangent: Vec2,
+}
+
+/// Everything leader k knows when it computes its force.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalView<'a> {
+    /// Own index, 0-based.
+    pub index: usize,
+    /// x_k.
+    pub position: Vec2,
+    /// ẋ_k.
+    pub velocity: Vec2,
+    /// States of the graph neighbours N_k.
+    pub neighbours: &'a [NeighbourState],
+    /// f_sens^k as computed from the leader's own sensor ([`sense_obstacles`]).
+    pub sensing_force: Vec2,
+    /// `Some` for leaders 1 and 2 only.
+    pub head: Option<HeadReference>,
+    /// Gains.
+    pub params: &'a ForceParams,
+}
+
+/// Spring force on k from the spring to l: `s_kl = −κ (‖x_k − x_l‖ − l_kl) (x_k − x_l)/‖x_k − x_l‖`.
+/// Zero when the two leaders coincide (the direction is undefined; the strain monitor then
+/// reports a strain of −1).
+#[inline]
+pub fn spring_force(x_k: Vec2, x_l: Vec2, rest_length_m: f64, stiffness: f64) -> Vec2 {
+    let d = x_k - x_l;
+    let len = d.norm();
+    if len > 0.0 { -stiffness * (len - rest_length_m) / len * d } else { Vec2::zeros() }
+}
+
+/// Damper force on k from the dashpot to l: isotropic `−c (ẋ_k − ẋ_l)` or axial
+/// `−c ((ẋ_k − ẋ_l)·n) n`, `n = (x_k − x_l)/‖x_k − x_l‖`.
+#[inline]
+pub fn damper_force(x_k: Vec2, v_k: Vec2, x_l: Vec2, v_l: Vec2, damping: f64, kind: DamperKind) -> Vec2 {
+    let dv = v_k - v_l;
+    match kind {
+        DamperKind::Isotropic => -damping * dv,
+        DamperKind::Axial => {
+            let d = x_k - x_l;
+            let len2 = d.norm_squared();
+            if len2 > 0.0 { -damping * dv.dot(&d) / len2 * d } else { Vec2::zeros() }
+        }
+    }
+}
+
+/// Magnitude of the sensing force at distance `d` from an obstacle (MATH.md §2.6):
+/// `F_max` for `d ≤ δ`, `min(k1 φ_s(d), F_max)` for `δ < d < R_s` with
+/// `φ_s(d) = (d − δ)^−2 − (R_s − δ)^−2`, and 0 for `d ≥ R_s` (or a NaN distance).
+#[inline]
+pub fn sensing_magnitude(distance_m: f64, params: &ForceParams) -> f64 {
+    let (delta, range) = (params.safe_distance_m, params.sensing_range_m);
+    // NaN falls into the "no force" branch.
+    if distance_m.is_nan() || distance_m >= range {
+        return 0.0;
+    }
+    if distance_m <= delta {
+        return params.max_sensing_force;
+    }
+    let phi = (distance_m - delta).powi(-2) - (range - delta).powi(-2);
+    (params.sensing_gain * phi).min(params.max_sensing_force).max(0.0)
+}
+
+/// What one leader's sensor reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensed {
+    /// f_sens^k: the sum over every obstacle within range, each along its own outward
+    /// direction n_k (the obstacle's outward normal when the leader is inside it).
+    pub force: Vec2,
+    /// Distance to the nearest obstacle within range (+∞ when none), metres.
+    pub min_distance_m: f64,
+    /// Number of obstacles within range.
+    pub contacts: usize,
+}
+
+/// The leader's sensor: every obstacle within `R_s`, each with its own nearest point.
+/// Allocates nothing.
+pub fn sense_obstacles(position: Vec2, world: &World, params: &ForceParams) -> Sensed {
+    let mut out = Sensed { force: Vec2::zeros(), min_distance_m: f64::INFINITY, contacts: 0 };
+    world.for_each_within(position, params.sensing_range_m, |c| {
+        out.force += sensing_magnitude(c.distance, params) * c.normal_outward;
+        out.min_distance_m = out.min_distance_m.min(c.distance);
+        out.contacts += 1;
+    });
+    out
+}
+
+/// Tracking force on a head leader (MATH.md §2.4): with `c_x = (x_k + x_partner)/2` and
+/// `v_ref = Γ̇ + k2 (Γ − c_x)`, `f = m k_v (v_ref − ẋ_k) + (M/2)(k3 Γ̇ + m Γ̈)`.
+#[inline]
+pub fn tracking_force(x_k: Vec2, v_k: Vec2, x_partner: Vec2, head: &HeadReference, p: &ForceParams) -> Vec2 {
+    let c_x = 0.5 * (x_k + x_partner);
+    let v_ref = head.velocity + p.tracking_gain * (head.position - c_x);
+    let half_m = 0.5 * p.leader_count as f64;
+    p.mass_kg * p.tracking_servo * (v_ref - v_k) + half_m * (p.friction * head.velocity + p.mass_kg * head.acceleration)
+}
+
+/// Orienting couple on a head leader (MATH.md §2.5): `−k4 ((x_k − x_partner)·τ) τ` with unit
+/// τ; for leader 1 this is `−k4 ((x1 − x2)·τ) τ`, for leader 2 its negative. Zero when τ is
+/// zero or not finite.
+#[inline]
+pub fn orienting_force(x_k: Vec2, x_partner: Vec2, tangent: Vec2, orienting_gain: f64) -> Vec2 {
+    let n = tangent.norm();
+    if !(n > 0.0 && n.is_finite()) {
+        return Vec2::zeros();
+    }
+    let tau = tangent / n;
+    -orienting_gain * (x_k - x_partner).dot(&tau) * tau
+}
+
+/// Internal force on leader k: `Σ_{l ∈ N_k} (s_kl + d_kl)`.
+#[inline]
+pub fn internal_force(view: &LocalView<'_>) -> Vec2 {
+    let p = view.params;
+    let mut f = Vec2::zeros();
+    for n in view.neighbours {
+        f += spring_force(view.position, n.position, n.rest_length_m, p.stiffness);
+        f += damper_force(view.position, view.velocity, n.position, n.velocity, p.damping, p.damper);
+    }
+    f
+}
+
+/// The total force `m ẍ_k` on one leader from its local view:
+/// springs and dampers to its neighbours, friction `−k3 ẋ_k`, its sensed obstacle force and,
+/// for the head leaders, tracking and orienting (which use the partner's position, a
+/// neighbour across the head rung; without the partner among the neighbours the head terms
+/// are left out).
+pub fn leader_force(view: &LocalView<'_>) -> Vec2 {
+    let p = view.params;
+    let mut f = internal_force(view) - p.friction * view.velocity + view.sensing_force;
+    if let Some(head) = &view.head
+        && let Some(partner) = view.neighbours.iter().find(|n| n.index == head.partner)
+    {
+        f += tracking_force(view.position, view.velocity, partner.position, head, p);
+        f += orienting_force(view.position, partner.position, head.tangent, p.orienting_gain);
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> ForceParams {
+        ForceParams::from_config(&LeadersConfig::default())
+    }
+
+    #[test]
+    fn sensing_force_is_continuous_at_range_and_saturates_inside_delta() {
+        let p = params();
+        assert_eq!(sensing_magnitude(1.0, &p), 0.0);
+        assert_eq!(sensing_magnitude(1.5, &p), 0.0);
+        assert!(sensing_magnitude(1.0 - 1e-9, &p) < 1e-7);
+        assert!(sensing_magnitude(1.0 - 1e-9, &p) > 0.0);
+        assert_eq!(sensing_magnitude(0.2, &p), 20.0);
+        assert_eq!(sensing_magnitude(0.0, &p), 20.0);
+        assert_eq!(sensing_magnitude(f64::NAN, &p), 0.0);
+        // Unsaturated in between: k1 φ_s(0.6) = 0.5 (1/0.16 − 1/0.64).
+        assert!((sensing_magnitude(0.6, &p) - 0.5 * (1.0 / 0.16 - 1.0 / 0.64)).abs() < 1e-12);
+        // Monotone non-increasing in d.
+        let mut prev = f64::INFINITY;
+        for i in 0..=1000 {
+            let m = sensing_magnitude(1.2 * i as f64 / 1000.0, &p);
+            assert!(m <= prev + 1e-15);
+            prev = m;
+        }
+    }
+
+    #[test]
+    fn orienting_is_a_pure_couple_and_zero_when_perpendicular() {
+        let tau = Vec2::new(1.0, 0.0);
+        let (x1, x2) = (Vec2::new(0.3, -0.5), Vec2::new(0.0, 0.5));
+        let f1 = orienting_force(x1, x2, tau, 50.0);
+        let f2 = orienting_force(x2, x1, tau, 50.0);
+        assert!((f1 + f2).norm() < 1e-15);
+        assert!((f1 - Vec2::new(-15.0, 0.0)).norm() < 1e-12);
+        assert_eq!(orienting_force(Vec2::new(0.0, -0.5), x2, 3.0 * tau, 50.0), Vec2::zeros());
+        assert_eq!(orienting_force(x1, x2, Vec2::zeros(), 50.0), Vec2::zeros());
+    }
+
+    #[test]
+    fn axial_damper_acts_along_the_edge_only() {
+        let f = damper_force(
+            Vec2::new(1.0, 0.0),
+            Vec2::new(2.0, 3.0),
+            Vec2::zeros(),
+            Vec2::zeros(),
+            4.0,
+            DamperKind::Axial,
+        );
+        assert!((f - Vec2::new(-8.0, 0.0)).norm() < 1e-12);
+        let g = damper_force(
+            Vec2::new(1.0, 0.0),
+            Vec2::new(2.0, 3.0),
+            Vec2::zeros(),
+            Vec2::zeros(),
+            4.0,
+            DamperKind::Isotropic,
+        );
+        assert!((g - Vec2::new(-8.0, -12.0)).norm() < 1e-12);
+        assert_eq!(spring_force(Vec2::zeros(), Vec2::zeros(), 1.0, 200.0), Vec2::zeros());
+    }
+}

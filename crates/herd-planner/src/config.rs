@@ -1,0 +1,176 @@
+//! The scenario's `[planner]` table.
+//!
+//! Parsed once by serde (`deny_unknown_fields`, so a misspelt key is an error at its line),
+//! then checked by [`PlannerConfig::validate`], whose key paths are relative to `[planner]`.
+
+use herd_core::InvalidKey;
+use herd_core::error::{require_non_negative, require_positive};
+use serde::{Deserialize, Serialize};
+
+/// `[planner]`: which planner, its grid, the clearance, and the time law of the reference.
+///
+/// Every key is optional; a missing key takes the value of [`PlannerConfig::default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Registered planner name: `potential-field | dijkstra | a-star` (see
+    /// [`crate::planner_kinds`]). Default `"potential-field"`, the planner of the paper's
+    /// simulation.
+    pub kind: String,
+    /// Grid cell size, metres. Default 0.05.
+    pub resolution_m: f64,
+    /// Minimum distance the reference path keeps from every obstacle, metres (the inflation
+    /// radius of the obstacles). Default 0.8. Zero is allowed.
+    pub clearance_m: f64,
+    /// Extra distance the grid keeps beyond `clearance_m`, metres, so that the smoothed curve
+    /// has room to bend around the grid path without entering the clearance. Default 0.03.
+    /// Grid cells are blocked when their centre is closer than
+    /// `sqrt((clearance_m + margin_m)² + resolution_m²/2)` to an obstacle; then every segment
+    /// between two adjacent free cell centres keeps `clearance_m + margin_m`.
+    pub margin_m: f64,
+    /// Cruise speed V of the trapezoidal time law, m/s (MATH.md §2.3). Default 1.0.
+    pub speed_mps: f64,
+    /// Ramp time t_r of the time law, seconds (0 = instant start and stop). Default 2.0.
+    pub ramp_time_s: f64,
+    /// How many times the smoothing may be relaxed (grid points re-inserted between the knots
+    /// of an offending spline segment) before planning fails with `PlanError::Smoothing`.
+    /// Default 32.
+    pub max_smoothing_iterations: usize,
+    /// `[planner.potential_field]`: the potential-field planner's parameters.
+    pub potential_field: PotentialFieldConfig,
+}
+
+impl Default for PlannerConfig {
+    /// The paper-like defaults: a potential field on a 5 cm grid keeping 0.8 m from every
+    /// obstacle, cruising at 1 m/s with 2 s ramps.
+    fn default() -> Self {
+        Self {
+            kind: "potential-field".to_owned(),
+            resolution_m: 0.05,
+            clearance_m: 0.8,
+            margin_m: 0.03,
+            speed_mps: 1.0,
+            ramp_time_s: 2.0,
+            max_smoothing_iterations: 32,
+            potential_field: PotentialFieldConfig::default(),
+        }
+    }
+}
+
+/// `[planner.potential_field]`: attractive and repulsive potentials and the escape budget.
+///
+/// On a free cell centre `p` at distance `d` from the nearest obstacle, with `e = d − clearance_m`:
+///
+/// `U(p) = attractive_gain·‖p − goal‖ + ½·repulsive_gain·(1/e − 1/influence_m)²` when
+/// `e < influence_m`, without the second term otherwise. The goal cell is a sink.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PotentialFieldConfig {
+    /// Gain of the conic attractive potential, per metre (> 0). Default 1.0.
+    pub attractive_gain: f64,
+    /// Gain of the repulsive potential, m (≥ 0; 0 switches repulsion off). Default 0.02.
+    pub repulsive_gain: f64,
+    /// How far beyond the clearance obstacles repel, metres (≥ 0; 0 switches repulsion off).
+    /// Default 1.0.
+    pub influence_m: f64,
+    /// Escape from a local minimum: how many grid cells the basin-filling search may examine
+    /// without finding a cell of lower potential before planning fails with
+    /// `PlanError::LocalMinimum`. 0 disables escaping (the first local minimum is an error).
+    /// Default 1 000 000.
+    pub escape_budget_cells: usize,
+}
+
+impl Default for PotentialFieldConfig {
+    /// Mild repulsion reaching 1 m beyond the clearance, escape enabled.
+    fn default() -> Self {
+        Self { attractive_gain: 1.0, repulsive_gain: 0.02, influence_m: 1.0, escape_budget_cells: 1_000_000 }
+    }
+}
+
+impl PotentialFieldConfig {
+    /// Checks the values. Key paths are relative to `[planner.potential_field]`.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        require_positive("attractive_gain", self.attractive_gain)?;
+        require_non_negative("repulsive_gain", self.repulsive_gain)?;
+        require_non_negative("influence_m", self.influence_m)?;
+        Ok(())
+    }
+}
+
+impl PlannerConfig {
+    /// Checks every value. Key paths are relative to `[planner]` (prefix them with
+    /// [`InvalidKey::within`]); messages name the offending value.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        let kinds = crate::planner_kinds();
+        if !kinds.contains(&self.kind.as_str()) {
+            return Err(InvalidKey::new(
+                "kind",
+                format!("unknown planner kind {:?}; registered kinds: {}", self.kind, kinds.join(", ")),
+            ));
+        }
+        self.validate_parameters()
+    }
+
+    /// Checks everything except `kind` (used by planners built directly, not by name).
+    pub fn validate_parameters(&self) -> Result<(), InvalidKey> {
+        require_positive("resolution_m", self.resolution_m)?;
+        require_non_negative("clearance_m", self.clearance_m)?;
+        require_non_negative("margin_m", self.margin_m)?;
+        require_positive("speed_mps", self.speed_mps)?;
+        require_non_negative("ramp_time_s", self.ramp_time_s)?;
+        self.potential_field.validate().map_err(|e| e.within("potential_field"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_fill_missing_keys() {
+        let cfg: PlannerConfig = toml::from_str("kind = \"a-star\"\nresolution_m = 0.1").unwrap();
+        assert_eq!(cfg.kind, "a-star");
+        assert_eq!(cfg.resolution_m, 0.1);
+        assert_eq!(cfg.clearance_m, 0.8);
+        assert_eq!(cfg.ramp_time_s, 2.0);
+        assert_eq!(cfg.potential_field, PotentialFieldConfig::default());
+        assert_eq!(toml::from_str::<PlannerConfig>("").unwrap(), PlannerConfig::default());
+        assert!(PlannerConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected_with_their_name() {
+        let err = toml::from_str::<PlannerConfig>("resolution = 0.1").unwrap_err();
+        assert!(err.to_string().contains("resolution"), "{err}");
+        let err = toml::from_str::<PlannerConfig>("[potential_field]\ngain = 1.0").unwrap_err();
+        assert!(err.to_string().contains("gain"), "{err}");
+    }
+
+    #[test]
+    fn unknown_kind_lists_registered_kinds() {
+        let cfg = PlannerConfig { kind: "rrt".into(), ..PlannerConfig::default() };
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.key, "kind");
+        assert!(err.message.contains("\"rrt\""), "{err}");
+        for kind in ["potential-field", "dijkstra", "a-star"] {
+            assert!(err.message.contains(kind), "{err}");
+        }
+    }
+
+    #[test]
+    fn bad_values_name_key_and_value() {
+        let cfg = PlannerConfig { resolution_m: -0.5, ..PlannerConfig::default() };
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.key, "resolution_m");
+        assert!(err.message.contains("-0.5"), "{err}");
+        let cfg = PlannerConfig { speed_mps: 0.0, ..PlannerConfig::default() };
+        assert_eq!(cfg.validate().unwrap_err().key, "speed_mps");
+        let cfg = PlannerConfig { clearance_m: f64::NAN, ..PlannerConfig::default() };
+        assert_eq!(cfg.validate().unwrap_err().key, "clearance_m");
+        let mut cfg = PlannerConfig::default();
+        cfg.potential_field.influence_m = -1.0;
+        let err = cfg.validate().unwrap_err().within("planner");
+        assert_eq!(err.key, "planner.potential_field.influence_m");
+        assert!(err.message.contains("-1"), "{err}");
+    }
+}

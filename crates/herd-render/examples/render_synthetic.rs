@@ -1,0 +1,33 @@
+//! Renders every figure of a synthetic run into a folder, to look at them.
+//!
+//! ```text
+//! cargo run -p herd-render --example render_synthetic -- [OUT_DIR] [FRAMES] [FOLLOWERS]
+//! ```
+//! Defaults: `target/herd-render-example`, 400 frames (0.05 s apart), 200 followers.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use herd_render::{ReplayOptions, render_path_svg, synthetic::synthetic_recording, write_run_outputs};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let dir = PathBuf::from(args.next().unwrap_or_else(|| "target/herd-render-example".into()));
+    let frames: usize = args.next().map_or(Ok(400), |s| s.parse())?;
+    let followers: usize = args.next().map_or(Ok(200), |s| s.parse())?;
+
+    let started = Instant::now();
+    let rec = synthetic_recording(frames, 0.05, followers);
+    // A staircase "grid path" next to the smoothed one, as a planner would give.
+    let grid_path: Vec<_> =
+        rec.scene.reference_path.iter().map(|p| herd_core::Vec2::new(p.x, (p.y * 4.0).round() / 4.0)).collect();
+    std::fs::create_dir_all(&dir)?;
+    std::fs::write(dir.join("path.svg"), render_path_svg(&rec.scene, &grid_path)?)?;
+    let mut files = vec![dir.join("path.svg")];
+    files.extend(write_run_outputs(&rec, &dir, &ReplayOptions::default())?);
+    for f in &files {
+        println!("{:>12} bytes  {}", std::fs::metadata(f)?.len(), f.display());
+    }
+    println!("rendered in {:.2} s", started.elapsed().as_secs_f64());
+    Ok(())
+}

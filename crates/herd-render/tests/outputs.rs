@@ -1,0 +1,323 @@
+//! Properties of every output: deterministic bytes, well-formed SVG with the expected
+//! elements, the right snapshot times, PNGs with rendered text, a self-contained replay, and
+//! errors (never panics) on empty or degenerate recordings.
+
+use herd_core::Vec2;
+use herd_render::synthetic::synthetic_recording;
+use herd_render::{
+    RenderError, ReplayOptions, RunRecording, render_errors_png, render_errors_svg, render_path_svg,
+    render_replay_html, render_snapshots_png, render_snapshots_svg, render_virtual_svg, write_run_outputs,
+};
+
+/// Checks that tags nest properly (a rough XML well-formedness check: no DTD, no CDATA) and
+/// returns the number of opening tags per element name, in name order.
+fn check_xml(text: &str) -> std::collections::BTreeMap<String, usize> {
+    let mut stack: Vec<String> = Vec::new();
+    let mut counts = std::collections::BTreeMap::new();
+    let mut rest = text;
+    while let Some(i) = rest.find('<') {
+        let after = &rest[i + 1..];
+        let end =
+            after.find('>').unwrap_or_else(|| panic!("unterminated tag near {:?}", &after[..after.len().min(60)]));
+        let tag = &after[..end];
+        assert!(!tag.contains('<'), "`<` inside a tag: {tag:?}");
+        if let Some(name) = tag.strip_prefix('/') {
+            let open = stack.pop().unwrap_or_else(|| panic!("closing </{name}> without an opening tag"));
+            assert_eq!(open, name.trim(), "mismatched closing tag");
+        } else if !tag.starts_with('?') && !tag.starts_with('!') {
+            let name: String = tag.chars().take_while(|c| !c.is_whitespace() && *c != '/').collect();
+            assert!(!name.is_empty(), "empty tag name");
+            *counts.entry(name.clone()).or_insert(0) += 1;
+            if !tag.ends_with('/') {
+                stack.push(name);
+            }
+        }
+        rest = &after[end + 1..];
+    }
+    assert!(stack.is_empty(), "unclosed elements: {stack:?}");
+    // Text content must not hold a bare `&` (entities only).
+    for (k, _) in text.match_indices('&') {
+        let ent = &text[k..text.len().min(k + 8)];
+        assert!(ent.contains(';'), "bare & in {ent:?}");
+    }
+    counts
+}
+
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("<text")
+        .skip(1)
+        .map(|t| t.split_once('>').unwrap().1.split("</text>").next().unwrap().trim().to_string())
+        .collect()
+}
+
+#[test]
+fn same_input_gives_byte_identical_files() {
+    let rec = synthetic_recording(60, 0.05, 30);
+    let grid: Vec<Vec2> = rec.scene.reference_path.iter().step_by(3).copied().collect();
+    assert_eq!(render_path_svg(&rec.scene, &grid).unwrap(), render_path_svg(&rec.scene, &grid).unwrap());
+    assert_eq!(render_snapshots_svg(&rec).unwrap(), render_snapshots_svg(&rec).unwrap());
+    assert_eq!(render_snapshots_png(&rec).unwrap(), render_snapshots_png(&rec).unwrap());
+    assert_eq!(render_errors_svg(&rec).unwrap(), render_errors_svg(&rec).unwrap());
+    assert_eq!(render_errors_png(&rec).unwrap(), render_errors_png(&rec).unwrap());
+    assert_eq!(render_virtual_svg(&rec).unwrap(), render_virtual_svg(&rec).unwrap());
+    let opts = ReplayOptions::default();
+    assert_eq!(render_replay_html(&rec, &opts).unwrap(), render_replay_html(&rec, &opts).unwrap());
+    // A recording rebuilt from scratch (new allocations) gives the same bytes too.
+    let again = synthetic_recording(60, 0.05, 30);
+    assert_eq!(render_snapshots_png(&rec).unwrap(), render_snapshots_png(&again).unwrap());
+}
+
+#[test]
+fn snapshot_svg_is_well_formed_with_four_panels_at_the_quarter_times() {
+    // 81 frames at 0.25 s: t = 0..20 s; panels at 5, 10, 15, 20 s.
+    let rec = synthetic_recording(81, 0.25, 7);
+    let svg = render_snapshots_svg(&rec).unwrap();
+    let counts = check_xml(&svg);
+    assert_eq!(counts["svg"], 1);
+    let texts = svg_texts(&svg);
+    for label in ["(i) t = 5.00 s", "(ii) t = 10.00 s", "(iii) t = 15.00 s", "(iv) t = 20.00 s"] {
+        assert_eq!(texts.iter().filter(|t| *t == label).count(), 1, "panel label {label:?} in {texts:?}");
+    }
+    // Leaders: 10 per panel, each a blue disc (plus one legend disc).
+    let circles = svg.matches("<circle").count();
+    assert_eq!(circles, 4 * (10 * 2 + 7) + 2, "leader fills and outlines, followers, 2 legend marks");
+    assert_eq!(svg.matches("fill=\"#1E64D2\"").count(), 4 * 10 + 1, "leader discs");
+    // Followers: 7 per panel plus a legend dot.
+    assert_eq!(svg.matches("fill=\"#148C46\"").count(), 4 * 7 + 1, "follower dots");
+    // Obstacles filled once per panel (4 obstacles).
+    // Per panel: 4 filled obstacles, the goal disc and the start triangle.
+    assert_eq!(svg.matches("<polygon").count(), 4 * (4 + 2), "obstacle, goal and start polygons");
+    assert!(texts.iter().any(|t| t == "x (m)") && texts.iter().any(|t| t == "y (m)"));
+}
+
+#[test]
+fn errors_svg_has_both_panels_with_units() {
+    let rec = synthetic_recording(50, 0.1, 4);
+    let svg = render_errors_svg(&rec).unwrap();
+    check_xml(&svg);
+    let texts = svg_texts(&svg);
+    for want in ["E_Γ (m)", "E_c (m)", "t (s)"] {
+        assert!(texts.iter().any(|t| t == want), "missing axis label {want:?}: {texts:?}");
+    }
+    assert!(svg.matches("<polyline").count() >= 2);
+}
+
+#[test]
+fn virtual_svg_draws_every_cell_generator_and_mesh_boundary() {
+    let rec = synthetic_recording(10, 0.1, 23);
+    let svg = render_virtual_svg(&rec).unwrap();
+    check_xml(&svg);
+    // 23 filled cells.
+    assert_eq!(svg.matches("<polygon").count(), 23);
+    // 23 black generators.
+    assert_eq!(svg.matches("<circle").count(), 10 + 23, "virtual leaders and generators");
+    let texts = svg_texts(&svg);
+    for h in 1..=4 {
+        assert!(texts.contains(&format!("mesh {h}")), "{texts:?}");
+    }
+    for k in 1..=10 {
+        assert!(texts.contains(&format!("x{k}")), "virtual leader label x{k}");
+    }
+    // The three interior boundaries u = ℓ, 2ℓ, 3ℓ are dashed (several segments each).
+    assert!(svg.matches("stroke=\"#1E64D2\"").count() >= 3 * 4);
+}
+
+#[test]
+fn path_svg_shows_obstacles_paths_start_and_goal() {
+    let rec = synthetic_recording(3, 0.1, 0);
+    let grid: Vec<Vec2> = rec.scene.reference_path.iter().step_by(5).copied().collect();
+    let svg = render_path_svg(&rec.scene, &grid).unwrap();
+    check_xml(&svg);
+    let texts = svg_texts(&svg);
+    for want in ["obstacles", "clearance", "grid path", "smoothed path", "start", "goal", "x (m)", "y (m)"] {
+        assert!(texts.iter().any(|t| t == want), "missing {want:?}: {texts:?}");
+    }
+    // Without a grid path and clearance the legend omits them and nothing fails.
+    let mut scene = rec.scene.clone();
+    scene.inflated_obstacles.clear();
+    let svg = render_path_svg(&scene, &[]).unwrap();
+    let texts = svg_texts(&svg);
+    assert!(!texts.iter().any(|t| t == "grid path" || t == "clearance"));
+}
+
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+#[test]
+fn pngs_decode_and_their_titles_are_rendered_text() {
+    let rec = synthetic_recording(40, 0.1, 12);
+    for bytes in [render_snapshots_png(&rec).unwrap(), render_errors_png(&rec).unwrap()] {
+        let (w, h, rgb) = decode_png(&bytes);
+        assert!(w >= 1000 && h >= 500, "{w}×{h}");
+        // The title band (top 28 rows) holds dark text pixels, centred.
+        let dark_in_title = (0..28)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| rgb[3 * (y * w + x) as usize] < 100)
+            .map(|(x, _)| x)
+            .collect::<Vec<_>>();
+        assert!(dark_in_title.len() > 200, "title text not rendered ({} dark pixels)", dark_in_title.len());
+        let mean_x = dark_in_title.iter().map(|&x| f64::from(x)).sum::<f64>() / dark_in_title.len() as f64;
+        assert!((mean_x - f64::from(w) / 2.0).abs() < f64::from(w) / 8.0, "title not centred: {mean_x}");
+    }
+    // Obstacles are red in the snapshot PNG.
+    let (_, _, rgb) = decode_png(&render_snapshots_png(&rec).unwrap());
+    let red = rgb.chunks_exact(3).filter(|p| p[0] > 200 && p[1] < 120 && p[2] < 120).count();
+    assert!(red > 1000, "{red} red pixels");
+}
+
+#[test]
+fn replay_is_self_contained_and_embeds_the_data() {
+    let rec = synthetic_recording(30, 0.1, 9);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    assert!(!html.contains("http://") && !html.contains("https://"), "network reference in the page");
+    assert!(!html.contains("<link") && !html.contains(" src=") && !html.contains("@import") && !html.contains("url("));
+    assert!(html.contains("<canvas id=\"view\">") && html.contains("id=\"slider\"") && html.contains("id=\"speed\""));
+    assert!(html.contains("id=\"play\""));
+    let start = html.find("id=\"replay-data\">").unwrap() + "id=\"replay-data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    assert_eq!(data["leader_count"], 10);
+    assert_eq!(data["follower_shown"], 9);
+    assert_eq!(data["t"].as_array().unwrap().len(), 30);
+    assert_eq!(data["edges"].as_array().unwrap().len(), 2 * 21);
+    assert_eq!(data["metrics"]["t"].as_array().unwrap().len(), 30);
+    assert_eq!(data["obstacles"].as_array().unwrap().len(), 4);
+}
+
+#[test]
+fn replay_of_800_frames_and_2000_followers_stays_small() {
+    let rec = synthetic_recording(800, 0.05, 2000);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    let mb = html.len() as f64 / 1e6;
+    assert!(mb < 15.0, "replay is {mb:.1} MB");
+    assert!(html.contains("\"frame_stride\":1,"), "all 800 frames kept");
+    // 20 000 followers are thinned to the 5 000 cap.
+    let rec = synthetic_recording(50, 0.05, 20_000);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    assert!(html.contains("\"follower_stride\":4,") && html.contains("\"follower_shown\":5000,"));
+}
+
+#[test]
+fn write_run_outputs_writes_every_file() {
+    let rec = synthetic_recording(20, 0.1, 5);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let files = write_run_outputs(&rec, &out, &ReplayOptions::default()).unwrap();
+    let names: Vec<_> = files.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html"]);
+    for f in &files {
+        assert!(std::fs::metadata(f).unwrap().len() > 1000, "{}", f.display());
+    }
+    // Without metrics and virtual snapshot only the others are written.
+    let mut bare = rec.clone();
+    bare.metrics.clear();
+    bare.final_virtual = None;
+    let files = write_run_outputs(&bare, &dir.path().join("bare"), &ReplayOptions::default()).unwrap();
+    assert_eq!(files.len(), 3);
+    // An unwritable target names the path.
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let err = write_run_outputs(&rec, &blocker.join("sub"), &ReplayOptions::default()).unwrap_err();
+    assert!(matches!(err, RenderError::Io { .. }) && err.to_string().contains("file"), "{err}");
+}
+
+fn all_outputs(rec: &RunRecording) -> Vec<Result<usize, RenderError>> {
+    vec![
+        render_snapshots_svg(rec).map(|s| s.len()),
+        render_snapshots_png(rec).map(|s| s.len()),
+        render_errors_svg(rec).map(|s| s.len()),
+        render_errors_png(rec).map(|s| s.len()),
+        render_virtual_svg(rec).map(|s| s.len()),
+        render_replay_html(rec, &ReplayOptions::default()).map(|s| s.len()),
+    ]
+}
+
+#[test]
+fn empty_recording_is_an_error_not_a_panic() {
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.frames.clear();
+    let r = all_outputs(&rec);
+    assert!(matches!(r[0], Err(RenderError::NoFrames { .. })));
+    assert!(matches!(r[1], Err(RenderError::NoFrames { .. })));
+    assert!(matches!(r[5], Err(RenderError::NoFrames { .. })));
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.metrics.clear();
+    rec.final_virtual = None;
+    assert!(matches!(render_errors_svg(&rec), Err(RenderError::NoMetrics { .. })));
+    assert!(matches!(render_errors_png(&rec), Err(RenderError::NoMetrics { .. })));
+    assert!(matches!(render_virtual_svg(&rec), Err(RenderError::NoVirtualSnapshot { .. })));
+    assert!(render_replay_html(&rec, &ReplayOptions::default()).is_ok(), "replay works without metrics");
+}
+
+#[test]
+fn degenerate_but_valid_recordings_render() {
+    // Zero followers, one frame.
+    for rec in [synthetic_recording(1, 0.1, 0), synthetic_recording(1, 0.1, 1), synthetic_recording(2, 0.0, 3)] {
+        for (i, r) in all_outputs(&rec).into_iter().enumerate() {
+            assert!(r.is_ok(), "output {i}: {r:?}");
+        }
+    }
+    // Replay caps of zero are clamped, not divided by.
+    let rec = synthetic_recording(10, 0.1, 4);
+    let opts = ReplayOptions { max_frames: 0, max_followers: 0, max_positions: 0 };
+    assert!(render_replay_html(&rec, &opts).is_ok());
+}
+
+#[test]
+fn nan_values_are_skipped_gracefully() {
+    let mut rec = synthetic_recording(20, 0.1, 6);
+    rec.frames[19].leaders[0] = Vec2::new(f64::NAN, 1.0);
+    rec.frames[10].followers[2] = Vec2::new(f64::INFINITY, f64::NAN);
+    rec.frames[5].reference_point = Some(Vec2::new(f64::NAN, 0.0));
+    rec.metrics[3].tracking_error_m = f64::NAN;
+    rec.metrics[4].coverage_error = f64::INFINITY;
+    if let Some(v) = rec.final_virtual.as_mut() {
+        v.cells[0][0].x = f64::NAN;
+        v.followers_uv[1].y = f64::NAN;
+    }
+    rec.scene.reference_path[4].x = f64::NAN;
+    for (i, r) in all_outputs(&rec).into_iter().enumerate() {
+        assert!(r.is_ok(), "output {i}: {r:?}");
+    }
+    // Leader 1 of the last panel is not drawn: 39 leader discs + 1 legend disc.
+    let svg = render_snapshots_svg(&rec).unwrap();
+    check_xml(&svg);
+    assert_eq!(svg.matches("fill=\"#1E64D2\"").count(), 4 * 10 - 1 + 1);
+    // All-NaN metrics give an empty, labelled panel.
+    for m in &mut rec.metrics {
+        m.tracking_error_m = f64::NAN;
+    }
+    let svg = render_errors_svg(&rec).unwrap();
+    assert!(svg_texts(&svg).iter().any(|t| t == "no finite samples"));
+}
+
+#[test]
+fn invalid_structure_is_reported_with_the_offending_value() {
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.scene.bounds.min.x = f64::NAN;
+    assert!(matches!(render_snapshots_svg(&rec), Err(RenderError::BadBounds { .. })));
+    assert!(matches!(render_path_svg(&rec.scene, &[]), Err(RenderError::BadBounds { .. })));
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.leader_count = 0;
+    for r in all_outputs(&rec).into_iter().enumerate().filter(|(i, _)| *i != 2 && *i != 3).map(|(_, r)| r) {
+        assert!(matches!(r, Err(RenderError::LeaderCount { count: 0 })), "{r:?}");
+    }
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.virtual_size = (0.0, 1.0);
+    assert!(matches!(render_virtual_svg(&rec), Err(RenderError::BadVirtualSize { .. })));
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.metrics[2].t_s = 0.0;
+    let err = render_errors_svg(&rec).unwrap_err();
+    assert!(err.to_string().contains("metrics sample 2"), "{err}");
+    let mut rec = synthetic_recording(5, 0.1, 3);
+    rec.frames[3].leaders.truncate(8);
+    let err = render_replay_html(&rec, &ReplayOptions::default()).unwrap_err();
+    assert_eq!(err.to_string(), "frame 3 (t = 0.30000000000000004 s) has 8 leaders, expected 10");
+}

@@ -1,0 +1,189 @@
+//! The replay page in a real browser: Debian's headless Chromium loads `replay.html`, runs
+//! its self-test (`?selftest=1`: steps the slider, checks the readout and the canvas, plays,
+//! pauses, changes speed), and takes a screenshot that must be a non-blank PNG.
+//!
+//! Without `/usr/bin/chromium` the test is skipped with a message, except under CI (`CI` set),
+//! where it fails: install it with `crates/herd-render/tests/install-chromium.sh`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use herd_render::{ReplayOptions, render_replay_html, synthetic::synthetic_recording};
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+const TIMEOUT: Duration = Duration::from_secs(90);
+
+/// Runs chromium headless with a fresh profile; returns (stdout, stderr).
+fn chromium(profile: &Path, extra: &[String], url: &str) -> (String, String) {
+    let mut cmd = Command::new(CHROMIUM);
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-extensions",
+        "--hide-scrollbars",
+        "--enable-logging=stderr",
+        "--v=0",
+    ])
+    .arg(format!("--user-data-dir={}", profile.display()))
+    .args(extra)
+    .arg(url)
+    .stdin(Stdio::null());
+    let out_path = profile.join("stdout.txt");
+    let err_path = profile.join("stderr.txt");
+    cmd.stdout(std::fs::File::create(&out_path).unwrap()).stderr(std::fs::File::create(&err_path).unwrap());
+    let mut child = cmd.spawn().expect("chromium starts");
+    let started = Instant::now();
+    loop {
+        if child.try_wait().expect("wait on chromium").is_some() {
+            break;
+        }
+        if started.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "chromium did not finish within {TIMEOUT:?}: {}",
+                std::fs::read_to_string(&err_path).unwrap_or_default()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    (std::fs::read_to_string(&out_path).unwrap_or_default(), std::fs::read_to_string(&err_path).unwrap_or_default())
+}
+
+/// Console messages and uncaught exceptions that Chromium logged for the page. The page
+/// never logs on its own, so every console line counts (Chromium logs `console.error` and
+/// `console.log` alike as `INFO:CONSOLE`).
+fn page_errors(stderr: &str) -> Vec<&str> {
+    stderr.lines().filter(|l| l.contains(":CONSOLE") || l.contains("Uncaught")).collect()
+}
+
+#[test]
+fn console_lines_of_chromium_count_as_page_errors() {
+    let log = "[1:1:1213/185553.701831:INFO:CONSOLE:1] \"boom\", source: file:///tmp/x.html (1)\n\
+               [1:1:1213/185553.703615:INFO:CONSOLE:1] \"Uncaught Error: boom\", source: file:///tmp/x.html (1)\n\
+               [1:1:1213/185553.7:WARNING:gpu_init.cc(1)] some GPU notice";
+    assert_eq!(page_errors(log).len(), 2);
+}
+
+fn file_url(path: &Path, query: &str) -> String {
+    format!("file://{}{}", path.display(), query)
+}
+
+#[test]
+fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
+    if !Path::new(CHROMIUM).exists() {
+        let msg = "chromium not found at /usr/bin/chromium: install Debian's chromium \
+                   (bash crates/herd-render/tests/install-chromium.sh)";
+        if std::env::var_os("CI").is_some() {
+            panic!("{msg}");
+        }
+        eprintln!("SKIPPED: {msg}");
+        return;
+    }
+    let started = Instant::now();
+    let dir = tempfile::tempdir().unwrap();
+    // A moving ladder with a few followers; 120 frames (6 s at 0.05 s).
+    let rec = synthetic_recording(120, 0.05, 24);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    let page: PathBuf = dir.path().join("replay.html");
+    std::fs::write(&page, &html).unwrap();
+
+    // 1. Self-test, read back from the DOM.
+    let profile = tempfile::tempdir().unwrap();
+    let (dom, stderr) = chromium(
+        profile.path(),
+        &["--virtual-time-budget=3000".into(), "--dump-dom".into()],
+        &file_url(&page, "?selftest=1"),
+    );
+    let title = element_text(&dom, "<title>", "</title>");
+    let report = element_text(&dom, "<pre id=\"selftest\" class=\"note\">", "</pre>");
+    let js_errors = element_text(&dom, "<div id=\"errors\">", "</div>");
+    assert_eq!(title, "SELFTEST PASS", "self-test report:\n{report}\nJS errors: {js_errors}\nstderr: {stderr}");
+    assert!(report.starts_with("SELFTEST PASS\n") && !report.contains("FAIL"), "{report}");
+    assert!(js_errors.is_empty(), "JS errors: {js_errors}");
+    for stop in [0, 29, 59, 89, 119] {
+        assert!(report.contains(&format!("ok   slider {stop} shows frame {stop}\n")), "slider stop {stop}: {report}");
+    }
+    for step in
+        ["leader 1 drawn in blue", "speed selector sets 4x", "play button starts", "playback advances", "pause button"]
+    {
+        assert!(report.contains(&format!("ok   {step}")), "missing step `{step}`: {report}");
+    }
+    let errors = page_errors(&stderr);
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+
+    // 2. Screenshot of the page at the last frame (the self-test leaves it there).
+    let profile = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("replay.png");
+    let (_, stderr) = chromium(
+        profile.path(),
+        &[
+            format!("--screenshot={}", shot.display()),
+            "--window-size=1200,800".into(),
+            "--virtual-time-budget=3000".into(),
+        ],
+        &file_url(&page, "?selftest=1"),
+    );
+    let errors = page_errors(&stderr);
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+    let bytes = std::fs::read(&shot).unwrap_or_else(|e| panic!("no screenshot at {}: {e}\n{stderr}", shot.display()));
+    let stats = png_stats(&bytes);
+    assert_eq!((stats.width, stats.height), (1200, 800));
+    assert!(stats.distinct_colours > 50, "screenshot looks blank: {} colours", stats.distinct_colours);
+    assert!(stats.leader_blue > 100, "no leader-blue pixels in the screenshot ({})", stats.leader_blue);
+    assert!(stats.obstacle_red > 500, "no obstacle-red pixels in the screenshot ({})", stats.obstacle_red);
+    if let Some(keep) = std::env::var_os("HERD_RENDER_KEEP_SCREENSHOT") {
+        std::fs::copy(&shot, keep).unwrap();
+    }
+    eprintln!("chromium replay test took {:.1} s", started.elapsed().as_secs_f64());
+}
+
+/// The text between `open` and the next `close` (empty when `open` is absent).
+fn element_text(dom: &str, open: &str, close: &str) -> String {
+    let Some(i) = dom.find(open) else { return String::new() };
+    let rest = &dom[i + open.len()..];
+    rest[..rest.find(close).unwrap_or(rest.len())].to_string()
+}
+
+struct PngStats {
+    width: u32,
+    height: u32,
+    distinct_colours: usize,
+    leader_blue: usize,
+    obstacle_red: usize,
+}
+
+fn png_stats(bytes: &[u8]) -> PngStats {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size fits")];
+    let info = reader.next_frame(&mut buf).expect("a PNG frame");
+    let channels = info.color_type.samples();
+    let mut colours = std::collections::BTreeSet::new();
+    let (mut blue, mut red) = (0, 0);
+    for px in buf[..info.buffer_size()].chunks_exact(channels) {
+        let (r, g, b) = if channels >= 3 { (px[0], px[1], px[2]) } else { (px[0], px[0], px[0]) };
+        colours.insert((r, g, b));
+        if b > 170 && r < 70 && g > 70 && g < 130 {
+            blue += 1; // leader fill #1e64d2
+        }
+        if r > 190 && g < 110 && b < 110 {
+            red += 1; // obstacle fill
+        }
+    }
+    PngStats {
+        width: info.width,
+        height: info.height,
+        distinct_colours: colours.len(),
+        leader_blue: blue,
+        obstacle_red: red,
+    }
+}

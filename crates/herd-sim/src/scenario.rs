@@ -1,0 +1,300 @@
+//! Scenario files: one TOML file describes a whole run (`docs/scenarios.md` lists every key).
+//!
+//! A file is parsed once into typed, `deny_unknown_fields` structs, defaults are filled in one
+//! place ([`Scenario::resolve`]) and the whole scenario is validated once
+//! ([`Scenario::validate`]). Every error names the file, the dotted key and, where the key is
+//! in the file, its line and column.
+
+use crate::docindex::DocIndex;
+use herd_core::error::require_positive;
+use herd_core::{GoalConfig, InvalidKey, Pose2, StartConfig, Vec2, World, WorldConfig};
+use herd_followers::FollowersConfig;
+use herd_leaders::LeadersConfig;
+use herd_planner::PlannerConfig;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// `[sim]`: the run loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Fixed step of the leader integrator, seconds. Default 0.001.
+    pub dt_s: f64,
+    /// Simulated-time limit, seconds. Default 40.
+    pub t_max_s: f64,
+    /// Seed of every random stream of the run. Default 1.
+    pub seed: u64,
+    /// A run whose largest spring strain exceeds this is stopped as diverged. Default 0.3.
+    pub abort_strain: f64,
+    /// The goal counts as reached once the head centre is within `goal.radius` and every
+    /// leader is slower than this, m/s. Default 0.05.
+    pub goal_speed_mps: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self { dt_s: 0.001, t_max_s: 40.0, seed: 1, abort_strain: 0.3, goal_speed_mps: 0.05 }
+    }
+}
+
+impl SimConfig {
+    /// Key paths relative to `[sim]`.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        require_positive("dt_s", self.dt_s)?;
+        require_positive("t_max_s", self.t_max_s)?;
+        require_positive("abort_strain", self.abort_strain)?;
+        require_positive("goal_speed_mps", self.goal_speed_mps)?;
+        if self.dt_s > self.t_max_s {
+            return Err(InvalidKey::new("dt_s", format!("{} s is longer than t_max_s = {} s", self.dt_s, self.t_max_s)));
+        }
+        if self.t_max_s / self.dt_s > 1e9 {
+            return Err(InvalidKey::new("dt_s", format!("t_max_s / dt_s = {:.3e} steps is too many", self.t_max_s / self.dt_s)));
+        }
+        Ok(())
+    }
+}
+
+/// `[output]`: what a run writes and where.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputConfig {
+    /// The run goes to `<dir>/<name>/`. Default `"out"` (relative to the working directory).
+    pub dir: PathBuf,
+    /// Recording interval, seconds; record times are exact multiples of it. Default 0.05.
+    pub every_s: f64,
+    /// Write `snapshots.svg/png`, `errors.svg/png`, `virtual.svg`. Default true.
+    pub figures: bool,
+    /// Write `replay.html`. Default true.
+    pub replay: bool,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self { dir: PathBuf::from("out"), every_s: 0.05, figures: true, replay: true }
+    }
+}
+
+impl OutputConfig {
+    /// Key paths relative to `[output]`.
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        require_positive("every_s", self.every_s)?;
+        if self.dir.as_os_str().is_empty() {
+            return Err(InvalidKey::new("dir", "must not be empty"));
+        }
+        Ok(())
+    }
+}
+
+/// A whole scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Run name; default: the file stem.
+    #[serde(default)]
+    pub name: String,
+    /// `[world]` (required).
+    pub world: WorldConfig,
+    /// `[start]` (required).
+    pub start: StartConfig,
+    /// `[goal]` (required).
+    pub goal: GoalConfig,
+    /// `[planner]` (layer 1).
+    #[serde(default)]
+    pub planner: PlannerConfig,
+    /// `[leaders]` (layer 2).
+    #[serde(default)]
+    pub leaders: LeadersConfig,
+    /// `[followers]` (layer 3).
+    #[serde(default)]
+    pub followers: FollowersConfig,
+    /// `[sim]`.
+    #[serde(default)]
+    pub sim: SimConfig,
+    /// `[output]`.
+    #[serde(default)]
+    pub output: OutputConfig,
+}
+
+/// A scenario after validation, with its geometry built.
+#[derive(Clone, Debug)]
+pub struct LoadedScenario {
+    /// Where it came from (used in messages).
+    pub origin: PathBuf,
+    /// The resolved configuration (every default filled in).
+    pub config: Scenario,
+    /// The world built from `[world]`.
+    pub world: World,
+    /// Start pose (head centre and heading).
+    pub start: Pose2,
+    /// Goal point.
+    pub goal: Vec2,
+}
+
+/// Why a scenario could not be loaded. The message names the file, the key and the place.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{}: cannot read scenario: {source}", path.display())]
+    Read {
+        /// file
+        path: PathBuf,
+        /// cause
+        source: std::io::Error,
+    },
+    /// TOML syntax or schema (unknown key, wrong type, missing key) error.
+    #[error("{location}: {}{message}", key.as_ref().map(|k| format!("key `{k}`: ")).unwrap_or_default())]
+    Parse {
+        /// `file:line:column`
+        location: Location,
+        /// dotted key, when known
+        key: Option<String>,
+        /// the parser's message
+        message: String,
+    },
+    /// A value that parsed but is not valid.
+    #[error("{location}: key `{key}`: {message}")]
+    Invalid {
+        /// `file:line:column`
+        location: Location,
+        /// dotted key
+        key: String,
+        /// what is wrong, with the value
+        message: String,
+    },
+}
+
+impl ScenarioError {
+    /// The dotted key the error is about, if any.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Read { .. } => None,
+            ScenarioError::Parse { key, .. } => key.as_deref(),
+            ScenarioError::Invalid { key, .. } => Some(key),
+        }
+    }
+}
+
+/// A place in a file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line and column, when known.
+    pub line_col: Option<(usize, usize)>,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line_col {
+            Some((l, c)) => write!(f, "{}:{l}:{c}", self.path.display()),
+            None => write!(f, "{}", self.path.display()),
+        }
+    }
+}
+
+impl Scenario {
+    /// Fills every default in one place: the name from the file stem, obstacle rotations.
+    pub fn resolve(&mut self, origin: &Path) {
+        if self.name.is_empty() {
+            self.name = origin.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
+        }
+        self.world.resolve();
+    }
+
+    /// Validates every section and the relations between them; builds the geometry.
+    /// Key paths in errors are absolute (`leaders.count`).
+    pub fn validate(&self) -> Result<(World, Pose2, Vec2), InvalidKey> {
+        if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name == "." || self.name == ".." {
+            return Err(InvalidKey::new("name", format!("{:?} cannot name a run folder", self.name)));
+        }
+        let world = self.world.build().map_err(|e| e.within("world"))?;
+        let start = self.start.pose().map_err(|e| e.within("start"))?;
+        let goal = self.goal.point().map_err(|e| e.within("goal"))?;
+        self.planner.validate().map_err(|e| e.within("planner"))?;
+        self.leaders.validate().map_err(|e| e.within("leaders"))?;
+        self.followers.validate().map_err(|e| e.within("followers"))?;
+        self.sim.validate().map_err(|e| e.within("sim"))?;
+        self.output.validate().map_err(|e| e.within("output"))?;
+        let dt = self.sim.dt_s;
+        for (key, period) in [("output.every_s", self.output.every_s), ("followers.update_period_s", self.followers.update_period_s)] {
+            let ratio = period / dt;
+            if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+                return Err(InvalidKey::new(key, format!("{period} s must be a whole multiple of sim.dt_s = {dt} s")));
+            }
+        }
+        let clearance = self.planner.clearance_m;
+        for (key, p) in [("start.position", start.position), ("goal.position", goal)] {
+            if !world.bounds().contains(p) {
+                let b = world.bounds();
+                return Err(InvalidKey::new(
+                    key,
+                    format!(
+                        "[{}, {}] is outside the world bounds [[{}, {}], [{}, {}]]",
+                        p.x, p.y, b.min.x, b.min.y, b.max.x, b.max.y
+                    ),
+                ));
+            }
+            if let Some(c) = world.nearest(p) {
+                if c.inside || c.distance < clearance {
+                    let what = if c.inside {
+                        "is inside".to_owned()
+                    } else {
+                        format!("is {:.3} m from", c.distance)
+                    };
+                    return Err(InvalidKey::new(
+                        key,
+                        format!(
+                            "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {clearance} m",
+                            p.x, p.y, c.obstacle
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok((world, start, goal))
+    }
+}
+
+/// Reads, parses, resolves and validates a scenario file.
+pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
+    parse_scenario(&text, path)
+}
+
+/// Parses, resolves and validates scenario text; `origin` names it in messages and gives the
+/// default run name.
+pub fn parse_scenario(text: &str, origin: &Path) -> Result<LoadedScenario, ScenarioError> {
+    let index = DocIndex::new(text);
+    let mut config: Scenario = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map(|s| s.start);
+        let key = offset.and_then(|o| index.key_at(o)).map(str::to_owned);
+        ScenarioError::Parse {
+            location: Location { path: origin.to_owned(), line_col: offset.map(|o| index.line_col(o)) },
+            key,
+            message: e.message().trim().to_owned(),
+        }
+    })?;
+    config.resolve(origin);
+    let (world, start, goal) = config.validate().map_err(|e| ScenarioError::Invalid {
+        location: Location {
+            path: origin.to_owned(),
+            line_col: index.span_of(&e.key).map(|s| index.line_col(s.start)),
+        },
+        key: e.key,
+        message: e.message,
+    })?;
+    Ok(LoadedScenario { origin: origin.to_owned(), config, world, start, goal })
+}
+
+impl LoadedScenario {
+    /// The resolved scenario as TOML, every default filled in.
+    pub fn resolved_toml(&self) -> String {
+        toml::to_string(&self.config).expect("a validated scenario always serialises")
+    }
+
+    /// The run folder `<output.dir>/<name>/`.
+    pub fn default_run_dir(&self) -> PathBuf {
+        self.config.output.dir.join(&self.config.name)
+    }
+}

@@ -1,0 +1,71 @@
+//! `summary.json`: the outcome of one run (its schema is read by tools outside the project).
+
+use serde::{Deserialize, Serialize};
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Head centre within `goal.radius` and every leader slower than `sim.goal_speed_mps`.
+    GoalReached,
+    /// `sim.t_max_s` elapsed first.
+    TimeLimit,
+    /// Non-finite state, strain above `sim.abort_strain`, or a mesh turned inside out.
+    Diverged,
+}
+
+impl RunStatus {
+    /// The string written to files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::GoalReached => "goal_reached",
+            RunStatus::TimeLimit => "time_limit",
+            RunStatus::Diverged => "diverged",
+        }
+    }
+}
+
+/// The aggregate metrics of a run.
+///
+/// Tracking and coverage figures aggregate the recorded rows of `metrics.csv`; the strain and
+/// clearance figures are taken over every integration step, so a violation between two
+/// recorded times is never missed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SummaryMetrics {
+    /// Largest E_Γ over the recorded times, metres.
+    pub tracking_error_max_m: f64,
+    /// E_Γ at the last recorded time, metres.
+    pub tracking_error_final_m: f64,
+    /// E_c at t = 0 (null without followers).
+    pub coverage_error_initial: Option<f64>,
+    /// E_c at the last recorded time (null without followers).
+    pub coverage_error_final: Option<f64>,
+    /// Largest |length/rest − 1| over all springs and all steps.
+    pub max_strain: f64,
+    /// Smallest leader–obstacle surface distance over all steps, metres (null: no obstacles).
+    pub min_leader_clearance_m: Option<f64>,
+    /// Largest number of followers outside the domain at a recorded time.
+    pub max_followers_outside: u64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// Run name.
+    pub name: String,
+    /// How it ended.
+    pub status: RunStatus,
+    /// Why it ended (always set; for `diverged`, the cause and the step).
+    pub reason: String,
+    /// Simulated time at the end, seconds.
+    pub sim_time_s: f64,
+    /// Integration steps taken.
+    pub steps: u64,
+    /// Wall-clock time of the run loop, seconds (the one value that differs between two runs
+    /// of the same scenario and seed).
+    pub wall_time_s: f64,
+    /// `sim.seed`.
+    pub seed: u64,
+    /// Aggregate metrics.
+    pub metrics: SummaryMetrics,
+}

@@ -1,0 +1,93 @@
+//! A table of broken scenario files: each must give a clear message naming the file, the key
+//! and the problem, and exit with status 2 (invalid input) — never a panic, never output.
+
+use std::path::Path;
+use std::process::Command;
+
+/// (file under tests/bad_scenarios/, fragments the error message must contain)
+const CASES: &[(&str, &[&str])] = &[
+    ("unknown_key.toml", &["unknown_key.toml:2:1", "key `world.colour`", "unknown field `colour`"]),
+    ("wrong_type.toml", &["wrong_type.toml:6:", "key `world.obstacles[0].radius`", "invalid type"]),
+    ("negative_radius.toml", &["negative_radius.toml:6:1", "key `world.obstacles[0].radius`", "must be > 0, got -1"]),
+    ("nan_radius.toml", &["nan_radius.toml:6:1", "key `world.obstacles[0].radius`", "finite"]),
+    ("missing_goal.toml", &["missing_goal.toml", "missing field `goal`"]),
+    ("bounds_unordered.toml", &["bounds_unordered.toml:2:1", "key `world.bounds`", "below and left"]),
+    ("nonconvex_polygon.toml", &["nonconvex_polygon.toml:5:1", "key `world.obstacles[0].points`", "not strictly convex"]),
+    ("key_not_for_shape.toml", &["key_not_for_shape.toml:7:1", "key `world.obstacles[0].half_extents`", "not used by shape = \"circle\""]),
+    ("start_in_obstacle.toml", &["start_in_obstacle.toml:8:1", "key `start.position`", "inside obstacle world.obstacles[0]"]),
+    ("goal_outside_bounds.toml", &["goal_outside_bounds.toml:10:1", "key `goal.position`", "outside the world bounds"]),
+    ("unknown_planner.toml", &["unknown_planner.toml:12:1", "key `planner.kind`", "rrt-star"]),
+    ("odd_leaders.toml", &["odd_leaders.toml:12:1", "key `leaders.count`", "7"]),
+    ("unknown_law.toml", &["unknown_law.toml:12:", "key `followers.law`", "magic"]),
+    ("every_not_multiple.toml", &["every_not_multiple.toml:12:1", "key `output.every_s`", "multiple of sim.dt_s"]),
+    ("negative_dt.toml", &["negative_dt.toml:12:1", "key `sim.dt_s`", "must be > 0, got -0.001"]),
+    ("bad_syntax.toml", &["bad_syntax.toml:1:"]),
+    ("empty.toml", &["empty.toml", "missing field `world`"]),
+];
+
+fn herd(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_herd")).args(args).output().expect("run herd")
+}
+
+#[test]
+fn every_broken_file_is_rejected_with_its_key_and_exit_code_2() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_scenarios");
+    let mut listed: Vec<&str> = CASES.iter().map(|c| c.0).collect();
+    listed.sort_unstable();
+    let mut on_disk: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    on_disk.sort_unstable();
+    assert_eq!(listed, on_disk, "every file in tests/bad_scenarios has a row in CASES");
+    let mut failures = vec![];
+    for (file, fragments) in CASES {
+        let path = dir.join(file);
+        for cmd in ["check", "plan"] {
+            let out_dir = tempfile::tempdir().unwrap();
+            let out = herd(&[cmd, path.to_str().unwrap(), "-o", out_dir.path().to_str().unwrap()][..if cmd == "check" {
+                2
+            } else {
+                4
+            }]);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            if out.status.code() != Some(2) {
+                failures.push(format!("{cmd} {file}: exit {:?}, stderr: {stderr}", out.status.code()));
+            }
+            for f in fragments.iter() {
+                if !stderr.contains(f) {
+                    failures.push(format!("{cmd} {file}: message lacks {f:?}: {stderr}"));
+                }
+            }
+            if stderr.contains("panicked") || !out.stdout.is_empty() {
+                failures.push(format!("{cmd} {file}: panicked or printed output"));
+            }
+            assert!(std::fs::read_dir(out_dir.path()).unwrap().next().is_none(), "{cmd} {file} wrote output");
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn missing_file_is_a_clear_error() {
+    let out = herd(&["check", "no/such/scenario.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no/such/scenario.toml: cannot read scenario"), "{stderr}");
+}
+
+#[test]
+fn unreachable_goal_fails_with_exit_1_and_leaves_no_files() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/unreachable.toml");
+    for kind in ["a-star", "dijkstra", "potential-field"] {
+        let text = std::fs::read_to_string(&path).unwrap().replace("clearance_m = 0.5", &format!("clearance_m = 0.5\nkind = \"{kind}\""));
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("wall.toml");
+        std::fs::write(&file, text).unwrap();
+        let out_dir = dir.path().join("out");
+        let out = herd(&["plan", file.to_str().unwrap(), "-o", out_dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{kind}: {stderr}");
+        assert!(stderr.contains("wall.toml") && stderr.contains(kind), "{kind}: {stderr}");
+        assert!(stderr.contains("unreachable") || stderr.contains("local minimum"), "{kind}: {stderr}");
+        assert!(!out_dir.join("path.csv").exists() && !out_dir.join("path.svg").exists());
+    }
+}
