@@ -12,6 +12,23 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// `println!` that never panics: a closed stdout (e.g. `herd run … | head`) ends the output
+/// quietly instead of aborting the program.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `print!` that never panics (see [`outln`]).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 #[derive(Debug, Parser)]
 #[command(name = "herd", version, about = "Swarm herding: leader-follower multi-robot navigation (Xu & Diaz-Mercado)")]
 struct Cli {
@@ -56,6 +73,66 @@ enum Command {
         #[arg(long)]
         no_replay: bool,
     },
+    /// Benchmark a scenario end to end (figures and replay off): real-time factor and peak
+    /// memory. Prints one line per repeat and a median line.
+    Bench {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// How many times to run it.
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        /// Override sim.t_max_s (seconds), e.g. for a shorter benchmark of a large scenario.
+        #[arg(long)]
+        t_max_s: Option<f64>,
+    },
+}
+
+/// Peak resident memory of this process so far (VmHWM), MiB; None where /proc is absent.
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
+    let mut loaded = load_scenario(&scenario)?;
+    loaded.config.output.figures = false;
+    loaded.config.output.replay = false;
+    if let Some(t) = t_max_s {
+        anyhow::ensure!(t.is_finite() && t > 0.0, "--t-max-s must be a positive number, got {t}");
+        loaded.config.sim.t_max_s = t;
+    }
+    let name = loaded.config.name.clone();
+    let dir = std::env::temp_dir().join(format!("herd-bench-{}-{name}", std::process::id()));
+    let mut rtfs = vec![];
+    let mut walls = vec![];
+    for i in 0..repeat.max(1) {
+        let report = run_scenario(&loaded, &dir, RunMode::Full, &mut ())
+            .with_context(|| format!("{}", scenario.display()))?;
+        let s = &report.summary;
+        let rtf = s.sim_time_s / s.wall_time_s.max(1e-9);
+        outln!(
+            "bench {name} run {i}: status={} sim_time_s={:.3} steps={} wall_time_s={:.4} real_time_factor={rtf:.1}",
+            s.status.as_str(),
+            s.sim_time_s,
+            s.steps,
+            s.wall_time_s
+        );
+        rtfs.push(rtf);
+        walls.push(s.wall_time_s);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    rtfs.sort_by(f64::total_cmp);
+    walls.sort_by(f64::total_cmp);
+    let m = rtfs.len() / 2;
+    outln!(
+        "bench {name}: median wall_time_s={:.4} real_time_factor={:.1} peak_rss_mib={}",
+        walls[m],
+        rtfs[m],
+        peak_rss_mib().map_or_else(|| "n/a".to_owned(), |v| format!("{v:.1}"))
+    );
+    Ok(())
 }
 
 /// A progress bar on a terminal; nothing when stderr is not one.
@@ -101,19 +178,19 @@ fn print_summary(report: &RunReport, dir: &std::path::Path) {
     let s = &report.summary;
     let m = &s.metrics;
     let opt = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{v:.4}"));
-    println!("run `{}`: {} ({})", s.name, s.status.as_str(), s.reason);
-    println!("  {:<28} {:>12}", "simulated time [s]", format!("{:.3}", s.sim_time_s));
-    println!("  {:<28} {:>12}", "steps", s.steps);
-    println!("  {:<28} {:>12}", "wall time [s]", format!("{:.3}", s.wall_time_s));
-    println!("  {:<28} {:>12}", "real-time factor", format!("{:.1}", s.sim_time_s / s.wall_time_s.max(1e-9)));
-    println!("  {:<28} {:>12}", "tracking error max [m]", format!("{:.4}", m.tracking_error_max_m));
-    println!("  {:<28} {:>12}", "tracking error final [m]", format!("{:.4}", m.tracking_error_final_m));
-    println!("  {:<28} {:>12}", "coverage error initial", opt(m.coverage_error_initial));
-    println!("  {:<28} {:>12}", "coverage error final", opt(m.coverage_error_final));
-    println!("  {:<28} {:>12}", "max strain (bound 0.1716)", format!("{:.4}", m.max_strain));
-    println!("  {:<28} {:>12}", "min leader clearance [m]", opt(m.min_leader_clearance_m));
-    println!("  {:<28} {:>12}", "max followers outside", m.max_followers_outside);
-    println!("outputs in {}", dir.display());
+    outln!("run `{}`: {} ({})", s.name, s.status.as_str(), s.reason);
+    outln!("  {:<28} {:>12}", "simulated time [s]", format!("{:.3}", s.sim_time_s));
+    outln!("  {:<28} {:>12}", "steps", s.steps);
+    outln!("  {:<28} {:>12}", "wall time [s]", format!("{:.3}", s.wall_time_s));
+    outln!("  {:<28} {:>12}", "real-time factor", format!("{:.1}", s.sim_time_s / s.wall_time_s.max(1e-9)));
+    outln!("  {:<28} {:>12}", "tracking error max [m]", format!("{:.4}", m.tracking_error_max_m));
+    outln!("  {:<28} {:>12}", "tracking error final [m]", format!("{:.4}", m.tracking_error_final_m));
+    outln!("  {:<28} {:>12}", "coverage error initial", opt(m.coverage_error_initial));
+    outln!("  {:<28} {:>12}", "coverage error final", opt(m.coverage_error_final));
+    outln!("  {:<28} {:>12}", "max strain (bound 0.1716)", format!("{:.4}", m.max_strain));
+    outln!("  {:<28} {:>12}", "min leader clearance [m]", opt(m.min_leader_clearance_m));
+    outln!("  {:<28} {:>12}", "max followers outside", m.max_followers_outside);
+    outln!("outputs in {}", dir.display());
 }
 
 fn main() -> ExitCode {
@@ -138,7 +215,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scenario } => {
             let loaded = load_scenario(&scenario)?;
-            print!("{}", loaded.resolved_toml());
+            out!("{}", loaded.resolved_toml());
             Ok(())
         }
         Command::Plan { scenario, out } => {
@@ -147,7 +224,7 @@ fn run(cli: Cli) -> Result<()> {
             let report = herd_sim::plan::run_plan(&loaded, &dir)
                 .with_context(|| format!("{}: planning with planner.kind = {:?}", scenario.display(), loaded.config.planner.kind))?;
             let path = report.planned.trajectory.path();
-            println!(
+            outln!(
                 "planned {:.2} m ({} grid points, {} waypoints), {:.1} s at {} m/s",
                 path.length(),
                 report.planned.grid_path.len(),
@@ -156,12 +233,13 @@ fn run(cli: Cli) -> Result<()> {
                 loaded.config.planner.speed_mps
             );
             for f in &report.files {
-                println!("wrote {}", f.display());
+                outln!("wrote {}", f.display());
             }
             Ok(())
         }
         Command::Leaders { scenario, out } => simulate(scenario, out, RunMode::LeadersOnly, false, false),
         Command::Run { scenario, out, no_figures, no_replay } => simulate(scenario, out, RunMode::Full, no_figures, no_replay),
+        Command::Bench { scenario, repeat, t_max_s } => bench(scenario, repeat, t_max_s),
     }
 }
 

@@ -60,6 +60,9 @@ pub enum PlanError {
         /// steps taken without progress
         steps: usize,
     },
+    /// The planner's configuration is invalid (key path relative to `[planner]`).
+    #[error("invalid [planner] table: {0}")]
+    Config(crate::error::InvalidKey),
     /// The grid would be too large or the resolution is unusable.
     #[error("grid: {0}")]
     Grid(String),

@@ -150,6 +150,8 @@ pub struct ReferencePath {
     /// Dense table: spline parameter and arc length at each node (node 0 = (0, 0)).
     table_u: Vec<f64>,
     table_s: Vec<f64>,
+    /// du/dσ = 1/‖dΓ/du‖ at the table nodes (Hermite slopes of u(σ)).
+    table_du: Vec<f64>,
     /// Positions at the table nodes (for nearest-point search).
     table_p: Vec<Vec2>,
 }
@@ -179,6 +181,7 @@ impl ReferencePath {
         let mut table_u = vec![0.0];
         let mut table_s = vec![0.0];
         let mut table_p = vec![spline.p[0]];
+        let mut table_du = vec![1.0 / spline.eval_in(0, 0.0)[1].norm()];
         let mut s = 0.0;
         for i in 0..spline.u.len() - 1 {
             let (u0, u1) = (spline.u[i], spline.u[i + 1]);
@@ -189,10 +192,12 @@ impl ReferencePath {
                 s += speed_integral(&spline, i, a, b);
                 table_u.push(b);
                 table_s.push(s);
-                table_p.push(spline.eval_in(i, b)[0]);
+                let [pos, d1, _, _] = spline.eval_in(i, b);
+                table_p.push(pos);
+                table_du.push(1.0 / d1.norm());
             }
         }
-        Self { spline, table_u, table_s, table_p }
+        Self { spline, table_u, table_s, table_du, table_p }
     }
 
     /// Total arc length L.
@@ -216,17 +221,45 @@ impl ReferencePath {
     }
 
     /// Spline parameter u at arc length σ (clamped to [0, L]).
+    ///
+    /// Cubic Hermite interpolation of u(σ) between the table nodes, whose values and slopes
+    /// du/dσ = 1/‖dΓ/du‖ are exact; with nodes at most 2 cm apart the error is O(h⁴) — below
+    /// 1e-9 m along the curve for the paths a planner produces (tested against Newton on the
+    /// exact arc-length integral). One lookup, no quadrature: this runs every simulation step.
     pub fn u_at(&self, sigma: f64) -> f64 {
         let sigma = sigma.clamp(0.0, self.length());
         let j = match self.table_s.binary_search_by(|x| x.total_cmp(&sigma)) {
             Ok(j) => return self.table_u[j],
             Err(j) => j.saturating_sub(1).min(self.table_s.len() - 2),
         };
+        let (s0, s1) = (self.table_s[j], self.table_s[j + 1]);
+        let (u0, u1) = (self.table_u[j], self.table_u[j + 1]);
+        let h = s1 - s0;
+        if h <= 0.0 {
+            return u0;
+        }
+        let t = (sigma - s0) / h;
+        let (t2, t3) = (t * t, t * t * t);
+        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+        let h10 = t3 - 2.0 * t2 + t;
+        let h01 = -2.0 * t3 + 3.0 * t2;
+        let h11 = t3 - t2;
+        (h00 * u0 + h10 * h * self.table_du[j] + h01 * u1 + h11 * h * self.table_du[j + 1]).clamp(u0, u1)
+    }
+
+    /// u(σ) by Newton's method on the exact arc-length integral (the reference that
+    /// [`ReferencePath::u_at`] is tested against).
+    pub fn u_at_exact(&self, sigma: f64) -> f64 {
+        let sigma = sigma.clamp(0.0, self.length());
+        let j = match self.table_s.binary_search_by(|x| x.total_cmp(&sigma)) {
+            Ok(j) => return self.table_u[j],
+            Err(j) => j.saturating_sub(1).min(self.table_s.len() - 2),
+        };
         let (u0, s0) = (self.table_u[j], self.table_s[j]);
-        let (u1, s1) = (self.table_u[j + 1], self.table_s[j + 1]);
+        let u1 = self.table_u[j + 1];
         let seg = self.spline.segment(0.5 * (u0 + u1));
-        let mut u = u0 + (u1 - u0) * (sigma - s0) / (s1 - s0).max(f64::MIN_POSITIVE);
-        for _ in 0..4 {
+        let mut u = self.u_at(sigma);
+        for _ in 0..6 {
             let f = s0 + speed_integral(&self.spline, seg, u0, u) - sigma;
             let speed = self.spline.eval_in(seg, u)[1].norm();
             u = (u - f / speed).clamp(u0, u1);
@@ -487,6 +520,19 @@ mod tests {
             let fd2 = (p.at(s + h).tangent - p.at(s - h).tangent) / (2.0 * h);
             assert_relative_eq!(fd2, p.at(s).curvature, epsilon = 1e-4);
         }
+    }
+
+    #[test]
+    fn hermite_arc_length_inverse_matches_newton() {
+        let p = ReferencePath::through(&wiggly()).unwrap();
+        let mut worst: f64 = 0.0;
+        for i in 0..=5000 {
+            let s = p.length() * i as f64 / 5000.0;
+            let (a, b) = (p.u_at(s), p.u_at_exact(s));
+            let pos_err = (p.spline().eval(a)[0] - p.spline().eval(b)[0]).norm();
+            worst = worst.max(pos_err);
+        }
+        assert!(worst < 1e-9, "Hermite u(σ) off by {worst:e} m along the curve");
     }
 
     #[test]

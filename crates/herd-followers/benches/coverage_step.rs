@@ -8,9 +8,7 @@ use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_ma
 use herd_core::domain::ladder_rest_positions;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{DomainView, Mesh, Vec2, ladder_meshes};
-use herd_followers::{
-    Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LawKind,
-};
+use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LawKind};
 use rand::Rng;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 use std::hint::black_box;
@@ -34,7 +32,12 @@ impl Setup {
         Self { positions, velocities, meshes: ladder_meshes(12), spacing }
     }
     fn view(&self) -> DomainView<'_> {
-        DomainView { positions_world: &self.positions, velocities_world: &self.velocities, meshes: &self.meshes, spacing_m: self.spacing }
+        DomainView {
+            positions_world: &self.positions,
+            velocities_world: &self.velocities,
+            meshes: &self.meshes,
+            spacing_m: self.spacing,
+        }
     }
 }
 

@@ -41,7 +41,11 @@ impl Density {
             DensityKind::GaussianMixture => Self::gaussian_mixture(
                 cfg.components
                     .iter()
-                    .map(|c| GaussianComponent { mean: Vec2::new(c.mean[0], c.mean[1]), sigma: c.sigma, weight: c.weight })
+                    .map(|c| GaussianComponent {
+                        mean: Vec2::new(c.mean[0], c.mean[1]),
+                        sigma: c.sigma,
+                        weight: c.weight,
+                    })
                     .collect(),
                 Self::DEFAULT_TRIANGLE_ORDER,
                 Self::DEFAULT_EDGE_ORDER,
@@ -158,11 +162,8 @@ mod tests {
         let fact = |n: u32| (1..=n).map(f64::from).product::<f64>();
         for a in 0..5 {
             for b in 0..(5 - a) {
-                let approx: f64 = r
-                    .triangle
-                    .iter()
-                    .map(|&(bc, w)| 0.5 * w * bc[1].powi(a as i32) * bc[2].powi(b as i32))
-                    .sum();
+                let approx: f64 =
+                    r.triangle.iter().map(|&(bc, w)| 0.5 * w * bc[1].powi(a as i32) * bc[2].powi(b as i32)).sum();
                 let exact = fact(a) * fact(b) / fact(a + b + 2);
                 assert!((approx - exact).abs() < 1e-15, "{a} {b}");
             }

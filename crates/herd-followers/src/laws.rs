@@ -151,7 +151,10 @@ impl LawSolver {
             return fail;
         }
         let cond = self.condition_2(&lu, cells, dim);
-        let outcome = LawOutcome { condition_estimate: Some(cond), fell_back: !(cond.is_finite() && cond <= TVD_C_MAX_CONDITION) };
+        let outcome = LawOutcome {
+            condition_estimate: Some(cond),
+            fell_back: !(cond.is_finite() && cond <= TVD_C_MAX_CONDITION),
+        };
         if !outcome.fell_back {
             for (i, o) in out.iter_mut().enumerate() {
                 *o = Vec2::new(self.x[2 * i], self.x[2 * i + 1]);
@@ -183,7 +186,8 @@ pub fn hager_inverse_one_norm<S: SolveCore<f64>>(lu: &S, dim: usize, x: &mut Vec
             *zi = if *yi >= 0.0 { 1.0 } else { -1.0 };
         }
         lu.solve_transpose_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(z, dim, 1));
-        let (j, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| if v.abs() > b.1 { (k, v.abs()) } else { b });
+        let (j, zmax) =
+            z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| if v.abs() > b.1 { (k, v.abs()) } else { b });
         // Hager's test: stop when ‖z‖∞ ≤ zᵀ x_prev (x_prev uniform at first, then e_{last_j}).
         let zx = if last_j == usize::MAX { z.iter().sum::<f64>() / dim as f64 } else { z[last_j] };
         if zmax <= zx || j == last_j || !zmax.is_finite() {

@@ -104,6 +104,7 @@ pub struct VoronoiCells {
     circumcenter: Vec<Vec2>,
     poly: Vec<Vec2>,
     poly_tmp: Vec<Vec2>,
+    ring: Vec<(Vec2, u32, Vec2)>,
     flagged: Vec<bool>,
     to_separate: Vec<u32>,
 }
@@ -194,9 +195,8 @@ impl VoronoiCells {
     fn triangulate(&self, rect: Rect) -> Result<DelaunayTriangulation<Site>, FollowerError> {
         let n = self.generators.len();
         let mut sites = Vec::with_capacity(n + 4);
-        sites.extend(
-            self.generators.iter().enumerate().map(|(i, p)| Site { pos: Point2::new(p.x, p.y), id: i as u32 }),
-        );
+        sites
+            .extend(self.generators.iter().enumerate().map(|(i, p)| Site { pos: Point2::new(p.x, p.y), id: i as u32 }));
         let c = Vec2::new(0.5 * rect.width, 0.5 * rect.height);
         let d = 10.0 * (rect.width + rect.height);
         for (k, off) in [(d, 0.0), (0.0, d), (-d, 0.0), (0.0, -d)].into_iter().enumerate() {
@@ -207,7 +207,13 @@ impl VoronoiCells {
 
     /// The main pass. Returns false (and fills `to_separate`) when near-coincident generators
     /// were found, so the caller separates them and retries.
-    fn process(&mut self, tri: &DelaunayTriangulation<Site>, rect: Rect, density: &Density, with_jacobian: bool) -> bool {
+    fn process(
+        &mut self,
+        tri: &DelaunayTriangulation<Site>,
+        rect: Rect,
+        density: &Density,
+        with_jacobian: bool,
+    ) -> bool {
         let n = self.n;
         let diag = rect.diagonal();
         let coincident = COINCIDENT_FRACTION * diag;
@@ -243,9 +249,15 @@ impl VoronoiCells {
                 continue;
             }
             let g = self.generators[i];
+            // One walk around the vertex: left-face circumcentres (the cell, CCW) and the
+            // neighbours. The right face of out-edge k is the left face of out-edge k − 1.
             self.poly.clear();
+            self.ring.clear();
             for e in v.out_edges() {
-                self.poly.push(self.circumcenter[e.face().fix().index()]);
+                let cc = self.circumcenter[e.face().fix().index()];
+                self.poly.push(cc);
+                let to = *e.to().data();
+                self.ring.push((cc, to.id, Vec2::new(to.pos.x, to.pos.y)));
             }
             clip_to_rect(&mut self.poly, &mut self.poly_tmp, rect);
             self.cell_start[i] = self.cell_vertices.len() as u32;
@@ -270,12 +282,13 @@ impl VoronoiCells {
             // Ridges: Delaunay edges i → j with a clipped ridge of positive length.
             self.row_start[i] = self.neighbour.len() as u32;
             let mut d_ii = Mat2::zeros();
-            for e in v.out_edges() {
-                let j = e.to().data().id as usize;
+            let m = self.ring.len();
+            for k in 0..m {
+                let (c_left, j, pj) = self.ring[k];
+                let j = j as usize;
                 if j >= n {
                     continue;
                 }
-                let pj = self.generators[j];
                 let dij = (pj - g).norm();
                 if dij <= coincident {
                     self.to_separate.push(i.max(j) as u32);
@@ -284,26 +297,29 @@ impl VoronoiCells {
                 if !with_jacobian {
                     continue;
                 }
-                let c_left = self.circumcenter[e.face().fix().index()];
-                let c_right = self.circumcenter[e.rev().face().fix().index()];
+                let c_right = self.ring[(k + m - 1) % m].0;
                 let Some((a, b)) = clip_segment(c_right, c_left, rect) else { continue };
                 let len = (b - a).norm();
                 if len <= ridge_min {
                     continue;
                 }
                 let (s_j, s_i, denom) = if uniform_cell {
-                    (segment_moment(a, b, len, centroid, pj), segment_moment(a, b, len, centroid, g), area * dij)
+                    // s(c, r) is affine in r: s(c, p_j) = s(c, p_i) − (ℓ/2)(a + b − 2c)(p_j − p_i)ᵀ.
+                    let s_i = segment_moment(a, b, len, centroid, g);
+                    let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * (0.5 * len);
+                    (s_j, s_i, area * dij)
                 } else {
                     let r = rules.expect("non-uniform cells exist only with quadrature rules");
                     let (sj, si) = segment_moment_weighted(a, b, len, centroid, pj, g, components, r);
                     (sj, si, mass * dij)
                 };
-                if !(denom > 0.0) {
+                if denom.is_nan() || denom <= 0.0 {
                     continue;
                 }
+                let inv = 1.0 / denom;
                 self.neighbour.push(j as u32);
-                self.block.push(-s_j / denom);
-                d_ii += s_i / denom;
+                self.block.push(s_j * -inv);
+                d_ii += s_i * inv;
             }
             self.row_len[i] = self.neighbour.len() as u32 - self.row_start[i];
             self.diag[i] = d_ii;

@@ -104,7 +104,9 @@ fn moving_domain_followers_stay_inside_and_converge() {
             // TVD-C starts after 3 s of TVD-D1 (from random states it can stall at a
             // singular I − J, see the crate README).
             let first = if law == LawKind::TvdC { LawKind::TvdD1 } else { law };
-            let mut cov = Coverage::new(&FollowersConfig { law: first, ..c.clone() }, &moving_domain(10, motion, 0.0), &mut rng).unwrap();
+            let mut cov =
+                Coverage::new(&FollowersConfig { law: first, ..c.clone() }, &moving_domain(10, motion, 0.0), &mut rng)
+                    .unwrap();
             let (dt, period, t_end) = (0.001, 5, 6.0);
             let steps = (t_end / dt) as usize;
             let e0 = cov.evaluate(&moving_domain(10, motion, 0.0)).unwrap().e_c;
@@ -136,8 +138,10 @@ fn moving_domain_followers_stay_inside_and_converge() {
 fn recording_calls_change_neither_commands_nor_trajectories() {
     let motion = Motion { omega: 0.2, velocity: Vec2::new(0.8, -0.3), deform: 0.08, freq: 1.5 };
     let c = cfg(LawKind::TvdD1, 30);
-    let mut a = Coverage::new(&c, &moving_domain(10, motion, 0.0), &mut seeded_stream(5, Stream::FollowerInit)).unwrap();
-    let mut b = Coverage::new(&c, &moving_domain(10, motion, 0.0), &mut seeded_stream(5, Stream::FollowerInit)).unwrap();
+    let mut a =
+        Coverage::new(&c, &moving_domain(10, motion, 0.0), &mut seeded_stream(5, Stream::FollowerInit)).unwrap();
+    let mut b =
+        Coverage::new(&c, &moving_domain(10, motion, 0.0), &mut seeded_stream(5, Stream::FollowerInit)).unwrap();
     for k in 0..400 {
         let d = moving_domain(10, motion, k as f64 * 0.001);
         if k % 5 == 0 {
@@ -168,7 +172,8 @@ fn shoelace(p: &[Vec2]) -> f64 {
 fn followers_outside_are_counted_and_brought_back() {
     let d = rest_domain(10, Vec2::new(0.0, 0.0), 0.0, 1.0);
     // Head centre at the origin, heading +x: the body spans x ∈ [−4, 0], y ∈ [−0.5, 0.5].
-    let mut pts: Vec<Vec2> = herd_followers::coverage::grid_points(10, 4.0, 1.0).map(|p| Vec2::new(-p.x, 0.5 - p.y)).collect();
+    let mut pts: Vec<Vec2> =
+        herd_followers::coverage::grid_points(10, 4.0, 1.0).map(|p| Vec2::new(-p.x, 0.5 - p.y)).collect();
     pts.push(Vec2::new(-1.5, 1.2)); // beside the left rail
     pts.push(Vec2::new(0.6, 0.1)); // ahead of the head
     let c = FollowersConfig { max_speed_mps: Some(3.0), ..cfg(LawKind::TvdD1, 12) };
@@ -230,6 +235,9 @@ fn coincident_followers_separate() {
         cov.advance(0.002).unwrap();
     }
     let p = cov.positions_world();
-    let min_d = (0..8).flat_map(|i| (0..i).map(move |j| (i, j))).map(|(i, j)| (p[i] - p[j]).norm()).fold(f64::INFINITY, f64::min);
+    let min_d = (0..8)
+        .flat_map(|i| (0..i).map(move |j| (i, j)))
+        .map(|(i, j)| (p[i] - p[j]).norm())
+        .fold(f64::INFINITY, f64::min);
     assert!(min_d > 0.1, "followers spread out, min distance {min_d}");
 }

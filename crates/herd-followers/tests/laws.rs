@@ -31,7 +31,11 @@ fn one_norm(m: &DMatrix<f64>) -> f64 {
 fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
     let mut rng = seeded_stream(41, Stream::Misc);
     let rect = Rect::new(4.0, 1.0);
-    let gauss = Density::gaussian_mixture(vec![GaussianComponent { mean: Vec2::new(1.5, 0.5), sigma: 0.4, weight: 1.0 }], 8, 12);
+    let gauss = Density::gaussian_mixture(
+        vec![GaussianComponent { mean: Vec2::new(1.5, 0.5), sigma: 0.4, weight: 1.0 }],
+        8,
+        12,
+    );
     let mut vc = VoronoiCells::new();
     let mut solver = LawSolver::new();
     let mut solved = 0;
@@ -39,7 +43,8 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
     for trial in 0..40 {
         let density = if trial % 2 == 0 { Density::Uniform } else { gauss.clone() };
         let n = 5 + trial % 20;
-        let pts: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.random_range(0.0..4.0), rng.random_range(0.0..1.0))).collect();
+        let pts: Vec<Vec2> =
+            (0..n).map(|_| Vec2::new(rng.random_range(0.0..4.0), rng.random_range(0.0..1.0))).collect();
         vc.compute(&pts, rect, &density, true).unwrap();
         let mut out = vec![Vec2::zeros(); n];
         let outcome = solver.apply(LawKind::TvdC, 2.0, &vc, &mut out);
@@ -55,10 +60,13 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
         // Hager's 1-norm estimate (diagnostic): a lower bound, tolerance within [0.3, 1 + 1e-9] × cond₁
         assert!(exact_cond1 >= exact_cond2 / (2.0 * n as f64));
         max_cond2 = max_cond2.max(exact_cond2);
-        let ke = DVector::from_iterator(2 * n, vc.centroids().iter().zip(vc.generators()).flat_map(|(c, p)| {
-            let e = (c - p) * 2.0;
-            [e.x, e.y]
-        }));
+        let ke = DVector::from_iterator(
+            2 * n,
+            vc.centroids().iter().zip(vc.generators()).flat_map(|(c, p)| {
+                let e = (c - p) * 2.0;
+                [e.x, e.y]
+            }),
+        );
         if !outcome.fell_back {
             let x = DVector::from_iterator(2 * n, out.iter().flat_map(|v| [v.x, v.y]));
             // tolerance: relative residual of (I − J) ṗ = K e below 1e-10 (MATH.md §9: 2.4e-8)

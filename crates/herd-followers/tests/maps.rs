@@ -25,8 +25,13 @@ fn shifted(d: &OwnedDomain, s: f64) -> OwnedDomain {
 
 fn mesh_homography(d: &OwnedDomain, h: usize) -> Homography {
     let m = d.meshes[h];
-    Homography::from_corners(&m.corners.map(|k| d.positions[k]), &m.corners.map(|k| d.velocities[k]), &virt(h, d.spacing), m.number)
-        .unwrap()
+    Homography::from_corners(
+        &m.corners.map(|k| d.positions[k]),
+        &m.corners.map(|k| d.velocities[k]),
+        &virt(h, d.spacing),
+        m.number,
+    )
+    .unwrap()
 }
 
 fn interior_point<R: Rng>(rng: &mut R, corners: &[Vec2; 4]) -> Vec2 {
@@ -138,8 +143,14 @@ fn closed_form_matches_a_centred_dlt() {
         for k in 0..4 {
             let (x, y) = ((src[k] - cs).x, (src[k] - cs).y);
             let (u, v) = ((dst[k] - cd).x, (dst[k] - cd).y);
-            a.set_row(2 * k, &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[x, y, 1.0, 0.0, 0.0, 0.0, -u * x, -u * y]));
-            a.set_row(2 * k + 1, &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[0.0, 0.0, 0.0, x, y, 1.0, -v * x, -v * y]));
+            a.set_row(
+                2 * k,
+                &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[x, y, 1.0, 0.0, 0.0, 0.0, -u * x, -u * y]),
+            );
+            a.set_row(
+                2 * k + 1,
+                &nalgebra::RowSVector::<f64, 8>::from_row_slice(&[0.0, 0.0, 0.0, x, y, 1.0, -v * x, -v * y]),
+            );
             b[2 * k] = u;
             b[2 * k + 1] = v;
         }
@@ -166,7 +177,13 @@ fn bilinear_is_continuous_inverts_and_its_velocity_matches_fd() {
         maps.rebuild(&d).unwrap();
         let bil = |dd: &OwnedDomain, h: usize| {
             let m = dd.meshes[h];
-            Bilinear::new(m.corners.map(|k| dd.positions[k]), m.corners.map(|k| dd.velocities[k]), h as f64 * dd.spacing, dd.spacing, dd.spacing)
+            Bilinear::new(
+                m.corners.map(|k| dd.positions[k]),
+                m.corners.map(|k| dd.velocities[k]),
+                h as f64 * dd.spacing,
+                dd.spacing,
+                dd.spacing,
+            )
         };
         for h in 0..d.meshes.len() {
             let b = bil(&d, h);

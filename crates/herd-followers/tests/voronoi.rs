@@ -12,7 +12,12 @@ fn random_points<R: Rng>(rng: &mut R, n: usize, rect: Rect) -> Vec<Vec2> {
 
 /// Cell i by brute force: the rectangle clipped by every bisector half-plane (O(N²)).
 fn brute_cell(points: &[Vec2], i: usize, rect: Rect) -> Vec<Vec2> {
-    let mut poly = vec![Vec2::new(0.0, 0.0), Vec2::new(rect.width, 0.0), Vec2::new(rect.width, rect.height), Vec2::new(0.0, rect.height)];
+    let mut poly = vec![
+        Vec2::new(0.0, 0.0),
+        Vec2::new(rect.width, 0.0),
+        Vec2::new(rect.width, rect.height),
+        Vec2::new(0.0, rect.height),
+    ];
     for (j, pj) in points.iter().enumerate() {
         if j == i {
             continue;
@@ -129,7 +134,9 @@ fn gaussian_centroids_match_brute_force_quadrature() {
         for a in 0..nx {
             for b in 0..ny {
                 let q = Vec2::new((a as f64 + 0.5) * 4.0 / nx as f64, (b as f64 + 0.5) / ny as f64);
-                let i = (0..pts.len()).min_by(|&i, &j| (pts[i] - q).norm_squared().total_cmp(&(pts[j] - q).norm_squared())).unwrap();
+                let i = (0..pts.len())
+                    .min_by(|&i, &j| (pts[i] - q).norm_squared().total_cmp(&(pts[j] - q).norm_squared()))
+                    .unwrap();
                 let f = fine.value(q);
                 m[i] += f;
                 mq[i] += q * f;
@@ -162,7 +169,9 @@ fn fd_jacobian_check(density: &Density, seed: u64, tol: f64) {
         let pts = random_points(&mut rng, 20, rect);
         vc.compute(&pts, rect, density, true).unwrap();
         let jmax = (0..pts.len())
-            .flat_map(|i| std::iter::once(vc.jacobian_diagonal(i).norm()).chain(vc.neighbours(i).map(|(_, b)| b.norm())))
+            .flat_map(|i| {
+                std::iter::once(vc.jacobian_diagonal(i).norm()).chain(vc.neighbours(i).map(|(_, b)| b.norm()))
+            })
             .fold(0.0, f64::max);
         let h = 1e-6;
         for j in 0..pts.len() {

@@ -28,10 +28,11 @@
 //! which is positive definite, hence the scheme stable, whenever
 //! **`λ_max(h² K + 2h C) < 4`**. For commuting K and C this is exactly the per-mode Jury
 //! condition `h² ω² + 2hγ < 4`; in general it is sufficient. The limit is the largest such
-//! h, found by bisection between the bracket
-//! `4/(λ_C + √(λ_C² + 4 λ_K)) ≤ h* ≤ min(2/√λ_K, 2/λ_C)` (from `λ_max(A + B) ≤ λ_max(A) +
-//! λ_max(B)` and `λ_max(A + B) ≥ λ_max(A)` for PSD A, B), with λ_max evaluated by power
-//! iteration on the sparse operator (warm-started, converged to a relative change of 1e-13).
+//! h. It lies in the bracket `4/(λ_C + √(λ_C² + 4 λ_K)) ≤ h* ≤ min(2/√λ_K, 2/λ_C)`
+//! (from `λ_max(A + B) ≤ λ_max(A) + λ_max(B)` and `λ_max(A + B) ≥ λ_max(A)` for PSD A, B)
+//! and is refined by regula falsi (Illinois variant), each λ_max coming from the Lanczos
+//! process on the sparse operator (converged to 1e-14 relative; checked against a dense
+//! eigen-solver in the tests and, for M = 1000, by `examples/stability_limit.rs`).
 //! For the defaults (λ_K = 1106 1/s², ω_max = 33.3 rad/s, λ_C = 29.7 1/s) this gives
 //! 0.0391 s, MATH.md §7's 0.039 s; the tests check it against the exact spectral limit of
 //! the dense linear amplification matrix. Plain explicit Euler amplifies every undamped mode by `√(1 + ω² h²)` per step and
@@ -150,16 +151,15 @@ impl StabilityLimits {
     /// Computes the limits for `ladder` with `params` (see the module docs).
     pub fn compute(ladder: &Ladder, params: &ForceParams) -> Self {
         let ops = LinearisedOperators::at_rest(ladder, params);
-        let n = ops.leader_count();
-        let mut u = start_vector(n);
-        let mut w = vec![Vec2::zeros(); n];
-        let mut tmp = vec![Vec2::zeros(); n];
-        let lambda_k = power_iteration(&ops, 1.0, 0.0, &mut u, &mut w, &mut tmp);
-        let mut u_c = start_vector(n);
-        let lambda_c = power_iteration(&ops, 0.0, 1.0, &mut u_c, &mut w, &mut tmp);
+        let mut work = Lanczos::new(ops.leader_count());
+        let lambda_k = work.lambda_max(&ops, 1.0, 0.0);
+        let lambda_c = work.lambda_max(&ops, 0.0, 1.0);
         let semi = if lambda_k <= 0.0 && lambda_c <= 0.0 {
             f64::INFINITY
         } else {
+            // f(h) = λ_max(h² K + 2h C) − 4 is increasing and convex; bracket it and refine
+            // with the Illinois variant of regula falsi, keeping f(lo) < 0 ≤ f(hi).
+            let f = |work: &mut Lanczos, h: f64| work.lambda_max(&ops, h * h, 2.0 * h) - 4.0;
             let mut lo = 4.0 / (lambda_c + (lambda_c * lambda_c + 4.0 * lambda_k).sqrt());
             let mut hi = f64::INFINITY;
             if lambda_k > 0.0 {
@@ -168,17 +168,36 @@ impl StabilityLimits {
             if lambda_c > 0.0 {
                 hi = hi.min(2.0 / lambda_c);
             }
-            // Warm start from the stiffness eigenvector.
-            for _ in 0..48 {
-                if hi - lo <= 1e-10 * hi {
-                    break;
-                }
-                let h = 0.5 * (lo + hi);
-                let g = power_iteration(&ops, h * h, 2.0 * h, &mut u, &mut w, &mut tmp);
-                if g < 4.0 {
-                    lo = h;
-                } else {
-                    hi = h;
+            let (mut f_lo, mut f_hi) = (f(&mut work, lo), f(&mut work, hi).max(0.0));
+            if f_lo >= 0.0 {
+                // Only possible through round-off at the lower bound: keep it, shrunk.
+                lo *= 1.0 - 1e-9;
+            } else {
+                let mut side = 0i8;
+                for _ in 0..200 {
+                    if hi - lo <= 1e-12 * hi {
+                        break;
+                    }
+                    let mut h = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+                    if !(h > lo && h < hi) {
+                        h = 0.5 * (lo + hi);
+                    }
+                    let fh = f(&mut work, h);
+                    if fh < 0.0 {
+                        lo = h;
+                        f_lo = fh;
+                        if side == -1 {
+                            f_hi *= 0.5;
+                        }
+                        side = -1;
+                    } else {
+                        hi = h;
+                        f_hi = fh;
+                        if side == 1 {
+                            f_lo *= 0.5;
+                        }
+                        side = 1;
+                    }
                 }
             }
             lo
@@ -207,40 +226,114 @@ fn start_vector(n: usize) -> Vec<Vec2> {
         .collect()
 }
 
-fn norm(u: &[Vec2]) -> f64 {
-    u.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt()
+fn dot(u: &[Vec2], w: &[Vec2]) -> f64 {
+    u.iter().zip(w).map(|(x, y)| x.dot(y)).sum()
 }
 
-/// λ_max(a K + b C) by power iteration (the operator is symmetric PSD, so the Rayleigh
-/// quotients increase monotonically to λ_max). `u` is the warm start and returns the
-/// eigenvector estimate.
-fn power_iteration(ops: &LinearisedOperators, a: f64, b: f64, u: &mut [Vec2], w: &mut [Vec2], tmp: &mut [Vec2]) -> f64 {
-    const MAX_ITER: usize = 20_000;
-    const TOL: f64 = 1e-13;
-    let nu = norm(u);
-    if !(nu > 0.0 && nu.is_finite()) {
-        u.copy_from_slice(&start_vector(u.len()));
+/// λ_max of a symmetric PSD operator by the Lanczos process (no re-orthogonalisation: lost
+/// orthogonality only duplicates converged Ritz values, and every Ritz value stays below
+/// λ_max). The largest eigenvalue of the tridiagonal matrix comes from Sturm-sequence
+/// bisection. Buffers are allocated once, at construction of the network.
+#[derive(Debug)]
+struct Lanczos {
+    q_prev: Vec<Vec2>,
+    q: Vec<Vec2>,
+    w: Vec<Vec2>,
+    tmp: Vec<Vec2>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+}
+
+impl Lanczos {
+    fn new(n: usize) -> Self {
+        let z = vec![Vec2::zeros(); n];
+        Self { q_prev: z.clone(), q: z.clone(), w: z.clone(), tmp: z, alpha: Vec::new(), beta: Vec::new() }
     }
-    let nu = norm(u);
-    u.iter_mut().for_each(|x| *x /= nu);
-    let mut rho_prev = f64::NEG_INFINITY;
-    let mut rho = 0.0;
-    for _ in 0..MAX_ITER {
-        ops.apply_combination(a, b, u, tmp, w);
-        rho = u.iter().zip(w.iter()).map(|(x, y)| x.dot(y)).sum::<f64>();
-        let nw = norm(w);
-        if !(nw > 0.0 && nw.is_finite()) {
-            return rho.max(0.0);
+
+    /// λ_max(a K + b C).
+    fn lambda_max(&mut self, ops: &LinearisedOperators, a: f64, b: f64) -> f64 {
+        // Exact arithmetic would stop at the dimension; allow a little beyond it.
+        let dim = 2 * ops.leader_count();
+        let max_steps = dim + 16;
+        self.q = start_vector(ops.leader_count());
+        let nq = dot(&self.q, &self.q).sqrt();
+        self.q.iter_mut().for_each(|x| *x /= nq);
+        self.q_prev.iter_mut().for_each(|x| *x = Vec2::zeros());
+        self.alpha.clear();
+        self.beta.clear();
+        let mut beta_prev = 0.0;
+        let (mut theta, mut stable_checks) = (f64::NEG_INFINITY, 0);
+        for j in 0..max_steps {
+            ops.apply_combination(a, b, &self.q, &mut self.tmp, &mut self.w);
+            let alpha = dot(&self.q, &self.w);
+            for i in 0..self.w.len() {
+                self.w[i] -= alpha * self.q[i] + beta_prev * self.q_prev[i];
+            }
+            let beta = dot(&self.w, &self.w).sqrt();
+            self.alpha.push(alpha);
+            let last = j + 1 == max_steps || !beta.is_finite() || beta <= 1e-13 * alpha.abs().max(beta_prev);
+            if j % 8 == 7 || last {
+                let t = tridiagonal_max(&self.alpha, &self.beta);
+                if (t - theta).abs() <= 1e-14 * t.abs() {
+                    stable_checks += 1;
+                } else {
+                    stable_checks = 0;
+                }
+                theta = t;
+                if stable_checks >= 2 || last {
+                    break;
+                }
+            }
+            self.beta.push(beta);
+            beta_prev = beta;
+            std::mem::swap(&mut self.q_prev, &mut self.q);
+            for i in 0..self.w.len() {
+                self.q[i] = self.w[i] / beta;
+            }
         }
-        for (x, y) in u.iter_mut().zip(w.iter()) {
-            *x = y / nw;
+        theta.max(0.0)
+    }
+}
+
+/// Largest eigenvalue of the symmetric tridiagonal matrix with diagonal `a` and
+/// off-diagonal `b` (`b.len() ≥ a.len() − 1`; extra entries ignored), by bisection on the
+/// Sturm count.
+fn tridiagonal_max(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let off = |i: usize| if i < n - 1 { b[i].abs() } else { 0.0 };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..n {
+        let r = off(i) + if i > 0 { off(i - 1) } else { 0.0 };
+        lo = lo.min(a[i] - r);
+        hi = hi.max(a[i] + r);
+    }
+    // count(x) = number of eigenvalues < x.
+    let count = |x: f64| {
+        let mut c = 0usize;
+        let mut d = 1.0;
+        for i in 0..n {
+            let b2 = if i > 0 { b[i - 1] * b[i - 1] } else { 0.0 };
+            d = a[i] - x - if i > 0 { b2 / d } else { 0.0 };
+            if d == 0.0 {
+                d = -f64::MIN_POSITIVE.sqrt();
+            }
+            if d < 0.0 {
+                c += 1;
+            }
         }
-        if (rho - rho_prev).abs() <= TOL * rho.abs() {
+        c
+    };
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi || hi - lo <= 1e-16 * hi.abs() {
             break;
         }
-        rho_prev = rho;
+        if count(mid) == n { hi = mid } else { lo = mid }
     }
-    rho
+    hi
 }
 
 #[cfg(test)]
@@ -259,6 +352,18 @@ mod tests {
         assert!(s.lambda_damping > 4.0 * 7.24 && s.lambda_damping <= 34.4, "{s:?}");
         assert!((s.semi_implicit_euler_s - 0.039).abs() < 5e-4, "{s:?}");
         assert!((s.rk4_s - 2.6 / 33.26).abs() < 1e-3, "{s:?}");
+    }
+
+    #[test]
+    fn tridiagonal_max_matches_closed_form() {
+        // tridiag(−1, 2, −1) of size n: λ_max = 2 − 2 cos(nπ/(n+1)).
+        for n in [1usize, 2, 5, 50] {
+            let a = vec![2.0; n];
+            let b = vec![-1.0; n];
+            let exact = 2.0 - 2.0 * (n as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos();
+            assert!((tridiagonal_max(&a, &b) - exact).abs() < 1e-12, "n = {n}");
+        }
+        assert_eq!(tridiagonal_max(&[], &[]), 0.0);
     }
 
     #[test]

@@ -110,3 +110,23 @@ fn non_finite_reference_and_state_are_reported_not_propagated_silently() {
     // Further steps refuse.
     assert!(matches!(net.step(&ok, &world, 1e-3), Err(LeaderError::NonFiniteState { .. })));
 }
+
+#[test]
+fn determinism_same_seed_same_run_bit_for_bit() {
+    let cfg = LeadersConfig { init_perturbation_m: 0.05, ..Default::default() };
+    let traj = curved();
+    let world = gate_world(6.0, 1.6);
+    let run = || {
+        let mut net = LeaderNetwork::new(
+            &cfg,
+            Pose2 { position: v(0.0, 0.0), heading_rad: 0.0 },
+            &mut seeded_stream(3, Stream::LeaderInit),
+        )
+        .unwrap();
+        for i in 0..3000 {
+            net.step(&traj.sample(i as f64 * 1e-3), &world, 1e-3).unwrap();
+        }
+        (net.positions().to_vec(), net.velocities().to_vec(), net.monitor().clone())
+    };
+    assert_eq!(run(), run());
+}

@@ -167,3 +167,32 @@ fn linearised_operators_are_the_force_jacobians() {
         }
     }
 }
+
+#[test]
+fn axial_damper_ignores_rigid_rotation_isotropic_resists_it() {
+    // A rigid rotation ẋ_k = ω × (x_k − c): no edge changes length, so the axial dashpots
+    // are silent while the paper's isotropic damper opposes the turn (MATH.md §2.1).
+    let rest = herd_core::domain::ladder_rest_positions(10, v(0.0, 0.0), 0.3, 1.0);
+    let c: Vec2 = rest.iter().sum::<Vec2>() / 10.0;
+    let omega = 0.7;
+    let vel: Vec<Vec2> = rest.iter().map(|x| omega * v(-(x.y - c.y), x.x - c.x)).collect();
+    let torque = |damper| {
+        let cfg = LeadersConfig {
+            damper,
+            friction: 0.0,
+            tracking_servo: 0.0,
+            tracking_gain: 0.0,
+            orienting_gain: 0.0,
+            ..Default::default()
+        };
+        let mut net = LeaderNetwork::from_state(&cfg, &rest, &vel).unwrap();
+        let f = net.compute_forces(&still_reference(v(0.0, 0.0), v(1.0, 0.0)), &empty_world()).to_vec();
+        let max = f.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        let t: f64 = rest.iter().zip(&f).map(|(x, f)| (x.x - c.x) * f.y - (x.y - c.y) * f.x).sum();
+        (max, t)
+    };
+    let (axial_max, _) = torque(DamperKind::Axial);
+    let (iso_max, iso_torque) = torque(DamperKind::Isotropic);
+    assert!(axial_max < 1e-12, "{axial_max}");
+    assert!(iso_max > 0.1 && iso_torque < -0.1, "isotropic damper must brake the turn: {iso_torque}");
+}

@@ -39,10 +39,10 @@ pub use smooth::{CurveCheck, SmoothedPath, check_spacing_m, curve_clearance, smo
 
 use herd_core::{InvalidKey, PlanError, PlanningProblem, ReferenceTrajectory, Vec2, World};
 
-/// `PlanError` has no configuration variant (see the crate README): an invalid `[planner]`
-/// table is reported as [`PlanError::Grid`] with the full key path.
+/// An invalid `[planner]` table: [`PlanError::Config`] with the key path relative to
+/// `[planner]` (the scenario loader adds the section name, file and line).
 pub(crate) fn config_error(e: InvalidKey) -> PlanError {
-    PlanError::Grid(format!("invalid [planner] table: {}", e.within("planner")))
+    PlanError::Config(e)
 }
 
 /// What [`plan_reference`] returns.

@@ -161,7 +161,7 @@ fn invalid_config_is_an_error_not_a_panic() {
     let world = World::new(Aabb2::new(v(0.0, 0.0), v(10.0, 6.0)), vec![]).unwrap();
     let cfg = PlannerConfig { resolution_m: 0.0, ..small_cfg() };
     let e = plan_reference(&cfg, &world, v(1.0, 1.0), v(9.0, 5.0)).unwrap_err().to_string();
-    assert!(e.contains("planner.resolution_m") && e.contains("got 0"), "{e}");
+    assert!(e.contains("[planner]") && e.contains("key `resolution_m`") && e.contains("got 0"), "{e}");
     let cfg = PlannerConfig { resolution_m: 1e-4, ..small_cfg() };
     let e = plan_reference(&cfg, &world, v(1.0, 1.0), v(9.0, 5.0)).unwrap_err();
     assert!(matches!(&e, PlanError::Grid(m) if m.contains("100000×60000")), "{e}");

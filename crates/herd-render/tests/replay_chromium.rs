@@ -2,7 +2,7 @@
 //! its self-test (`?selftest=1`: steps the slider, checks the readout and the canvas, plays,
 //! pauses, changes speed), and takes a screenshot that must be a non-blank PNG.
 //!
-//! Without `/usr/bin/chromium` the test is skipped with a message, except under CI (`CI` set),
+//! Without `/usr/bin/chromium` (or `$HERD_RENDER_CHROMIUM`) the test is skipped with a message, except under CI (`CI` set),
 //! where it fails: install it with `crates/herd-render/tests/install-chromium.sh`.
 
 use std::path::{Path, PathBuf};
@@ -11,12 +11,15 @@ use std::time::{Duration, Instant};
 
 use herd_render::{ReplayOptions, render_replay_html, synthetic::synthetic_recording};
 
-const CHROMIUM: &str = "/usr/bin/chromium";
+/// Debian's chromium; `HERD_RENDER_CHROMIUM` may point elsewhere.
+fn chromium_path() -> PathBuf {
+    std::env::var_os("HERD_RENDER_CHROMIUM").map_or_else(|| PathBuf::from("/usr/bin/chromium"), PathBuf::from)
+}
 const TIMEOUT: Duration = Duration::from_secs(90);
 
 /// Runs chromium headless with a fresh profile; returns (stdout, stderr).
 fn chromium(profile: &Path, extra: &[String], url: &str) -> (String, String) {
-    let mut cmd = Command::new(CHROMIUM);
+    let mut cmd = Command::new(chromium_path());
     cmd.args([
         "--headless",
         "--no-sandbox",
@@ -78,9 +81,11 @@ fn file_url(path: &Path, query: &str) -> String {
 
 #[test]
 fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
-    if !Path::new(CHROMIUM).exists() {
-        let msg = "chromium not found at /usr/bin/chromium: install Debian's chromium \
-                   (bash crates/herd-render/tests/install-chromium.sh)";
+    if !chromium_path().exists() {
+        let msg = format!(
+            "chromium not found at {}: install Debian's chromium (bash crates/herd-render/tests/install-chromium.sh)",
+            chromium_path().display()
+        );
         if std::env::var_os("CI").is_some() {
             panic!("{msg}");
         }

@@ -11,7 +11,7 @@ use crate::plan::{plan, scene, write_path_csv};
 use crate::summary::{RunStatus, RunSummary, SummaryMetrics};
 use crate::{LoadedScenario, SimError};
 use herd_core::rng::{Stream, seeded_stream};
-use herd_core::{InvalidKey, LeaderDomain, ReferenceTrajectory, Vec2};
+use herd_core::{InvalidKey, LeaderDomain, ReferenceTrajectory, Vec2, World};
 use herd_followers::{Coverage, FollowerError};
 use herd_leaders::{LeaderError, LeaderNetwork};
 use herd_render::{MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot};
@@ -50,12 +50,38 @@ const PROGRESS_EVERY_STEPS: u64 = 250;
 
 /// Formats `x` with at most `decimals` decimals, trailing zeros trimmed (deterministic).
 fn fixed(x: f64, decimals: usize) -> String {
+    let mut s = String::new();
+    push_fixed(&mut s, x, decimals);
+    s
+}
+
+/// Appends `x` formatted as by [`fixed`] to `line` (no allocation once `line` has grown).
+fn push_fixed(line: &mut String, x: f64, decimals: usize) {
+    use std::fmt::Write as _;
     if !x.is_finite() {
-        return if x.is_nan() { "nan".into() } else if x > 0.0 { "inf".into() } else { "-inf".into() };
+        line.push_str(if x.is_nan() { "nan" } else if x > 0.0 { "inf" } else { "-inf" });
+        return;
     }
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_owned() } else { s };
-    if s == "-0" { "0".into() } else { s }
+    let start = line.len();
+    let _ = write!(line, "{x:.decimals$}");
+    if line[start..].contains('.') {
+        let trimmed = line[start..].trim_end_matches('0').trim_end_matches('.').len();
+        line.truncate(start + trimmed);
+    }
+    if &line[start..] == "-0" {
+        line.truncate(start);
+        line.push('0');
+    }
+}
+
+/// Appends `,id,a,b,…` (each value with [`DECIMALS`]).
+fn push_row(line: &mut String, id: usize, values: &[f64]) {
+    line.push(',');
+    line.push_str(itoa::Buffer::new().format(id));
+    for &x in values {
+        line.push(',');
+        push_fixed(line, x, DECIMALS);
+    }
 }
 
 /// Decimals written for positions, velocities and virtual coordinates (1 µm, 1 µm/s).
@@ -96,6 +122,8 @@ struct Recorder {
     metrics: AtomicFile,
     recording: Option<RunRecording>,
     rows: Vec<MetricsSample>,
+    /// Reused buffer for one CSV line.
+    line: String,
 }
 
 impl Recorder {
@@ -167,6 +195,7 @@ pub fn run_scenario(
             )
         }),
         rows: Vec::new(),
+        line: String::with_capacity(256),
     };
     Recorder::write(&mut rec.leaders, |w| writeln!(w, "t,id,x,y,vx,vy"))?;
     if let Some(f) = rec.followers.as_mut() {
@@ -188,7 +217,7 @@ pub fn run_scenario(
             reason = format!("coverage update at t = 0 failed: {e}");
         }
     }
-    record(&mut rec, 0, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
+    record(&mut rec, &scenario.world, 0, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
 
     let mut steps = 0u64;
     if status != RunStatus::Diverged {
@@ -230,7 +259,7 @@ pub fn run_scenario(
                 break;
             }
             if k % record_every == 0 {
-                record(&mut rec, k / record_every, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
+                record(&mut rec, &scenario.world, k / record_every, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
             }
             let head = network.head_center();
             let slow = network.velocities().iter().all(|v| v.norm() < cfg.sim.goal_speed_mps);
@@ -299,6 +328,7 @@ pub fn run_scenario(
 /// Writes one recorded row into every file (record index `j`, time `j·every_s`).
 fn record(
     rec: &mut Recorder,
+    world: &World,
     j: u64,
     every_s: f64,
     trajectory: &ReferenceTrajectory,
@@ -310,22 +340,23 @@ fn record(
     let t_str = fixed(t, 9);
     let positions = network.positions();
     let velocities = network.velocities();
+    let line = &mut rec.line;
     Recorder::write(&mut rec.leaders, |w| {
         for (k, (p, v)) in positions.iter().zip(velocities).enumerate() {
-            writeln!(
-                w,
-                "{t_str},{},{},{},{},{}",
-                k + 1,
-                fixed(p.x, DECIMALS),
-                fixed(p.y, DECIMALS),
-                fixed(v.x, DECIMALS),
-                fixed(v.y, DECIMALS)
-            )?;
+            line.clear();
+            line.push_str(&t_str);
+            push_row(line, k + 1, &[p.x, p.y, v.x, v.y]);
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
         }
         Ok(())
     })?;
     let tracking = trajectory.path().nearest(network.head_center()).1;
     let monitor = network.monitor();
+    // The leaders' monitor sees obstacles only within their sensing range; the metric is the
+    // true distance from every leader to every obstacle surface (+∞ without obstacles).
+    let clearance = positions.iter().map(|p| world.distance(*p)).fold(f64::INFINITY, f64::min);
+    tally.min_clearance = tally.min_clearance.min(clearance);
     let mut coverage_error = None;
     let mut outside = 0usize;
     let mut follower_positions: &[Vec2] = &[];
@@ -342,20 +373,20 @@ fn record(
         }
         let file = rec.followers.as_mut().expect("full runs have followers.csv");
         let (pos, vel, loc) = (c.positions_world(), c.velocities_world(), c.locations());
+        let line = &mut rec.line;
         Recorder::write(file, |w| {
             for (i, ((p, v), l)) in pos.iter().zip(vel).zip(loc).enumerate() {
-                writeln!(
-                    w,
-                    "{t_str},{},{},{},{},{},{},{},{}",
-                    i + 1,
-                    fixed(p.x, DECIMALS),
-                    fixed(p.y, DECIMALS),
-                    fixed(v.x, DECIMALS),
-                    fixed(v.y, DECIMALS),
-                    l.mesh,
-                    fixed(l.p_virtual.x, DECIMALS),
-                    fixed(l.p_virtual.y, DECIMALS)
-                )?;
+                line.clear();
+                line.push_str(&t_str);
+                push_row(line, i + 1, &[p.x, p.y, v.x, v.y]);
+                line.push(',');
+                line.push_str(itoa::Buffer::new().format(l.mesh));
+                for x in [l.p_virtual.x, l.p_virtual.y] {
+                    line.push(',');
+                    push_fixed(line, x, DECIMALS);
+                }
+                line.push('\n');
+                w.write_all(line.as_bytes())?;
             }
             Ok(())
         })?;
@@ -367,7 +398,7 @@ fn record(
         tracking_error_m: tracking,
         coverage_error: coverage_error.unwrap_or(f64::NAN),
         max_strain: monitor.max_abs_strain(),
-        min_clearance_m: monitor.min_obstacle_distance_m(),
+        min_clearance_m: clearance,
         followers_outside: outside,
     };
     let ce = coverage_error.map(|e| fixed(e, 9)).unwrap_or_default();
@@ -445,5 +476,8 @@ mod tests {
         assert_eq!(fixed(-0.0000001, 6), "0");
         assert_eq!(fixed(f64::INFINITY, 6), "inf");
         assert_eq!(fixed(12.3456789, 6), "12.345679");
+        let mut line = String::from("0.05");
+        super::push_row(&mut line, 12, &[1.5, -0.25]);
+        assert_eq!(line, "0.05,12,1.5,-0.25");
     }
 }

@@ -42,7 +42,9 @@ pub struct SummaryMetrics {
     pub coverage_error_final: Option<f64>,
     /// Largest |length/rest − 1| over all springs and all steps.
     pub max_strain: f64,
-    /// Smallest leader–obstacle surface distance over all steps, metres (null: no obstacles).
+    /// Smallest leader–obstacle surface distance, metres (null: no obstacles). Exact at every
+    /// step while an obstacle is within the leaders' sensing range (their own sensors), and
+    /// at every recorded time otherwise.
     pub min_leader_clearance_m: Option<f64>,
     /// Largest number of followers outside the domain at a recorded time.
     pub max_followers_outside: u64,

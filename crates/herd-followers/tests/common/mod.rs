@@ -1,8 +1,8 @@
 //! Shared test helpers: analytic leader domains.
 #![allow(dead_code)]
 
-use herd_core::geom::is_strictly_convex_ccw;
 use herd_core::domain::ladder_rest_positions;
+use herd_core::geom::is_strictly_convex_ccw;
 use herd_core::{LeaderDomain, Mesh, Vec2, ladder_meshes};
 use rand::Rng;
 
@@ -83,8 +83,12 @@ pub fn moving_domain(leaders: usize, motion: Motion, t: f64) -> OwnedDomain {
     let mut velocities = Vec::new();
     for x in rest {
         // deformation (smooth, keeps the meshes convex for small a)
-        let q = Vec2::new(x.x * (1.0 + a * sw * (1.0 + 0.3 * x.x)), x.y * (1.0 + 0.5 * a * sw) + 0.2 * a * sw * x.x * x.x);
-        let qd = Vec2::new(x.x * a * cw * motion.freq * (1.0 + 0.3 * x.x), x.y * 0.5 * a * cw * motion.freq + 0.2 * a * cw * motion.freq * x.x * x.x);
+        let q =
+            Vec2::new(x.x * (1.0 + a * sw * (1.0 + 0.3 * x.x)), x.y * (1.0 + 0.5 * a * sw) + 0.2 * a * sw * x.x * x.x);
+        let qd = Vec2::new(
+            x.x * a * cw * motion.freq * (1.0 + 0.3 * x.x),
+            x.y * 0.5 * a * cw * motion.freq + 0.2 * a * cw * motion.freq * x.x * x.x,
+        );
         positions.push(rot(q) + Vec2::new(3.0, -1.0) + motion.velocity * t);
         velocities.push(drot(q) + rot(qd) + motion.velocity);
     }
