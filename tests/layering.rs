@@ -63,7 +63,8 @@ fn glam_stays_inside_the_world_module() {
                 }
             } else if p.extension().is_some_and(|e| e == "rs") && !p.ends_with("herd-core/src/world.rs") {
                 let text = std::fs::read_to_string(&p).unwrap();
-                if text.contains("glam") || text.contains("parry2d_f64::math") {
+                let code = text.lines().filter(|l| !l.trim_start().starts_with("//"));
+                if code.into_iter().any(|l| l.contains("glam") || l.contains("parry2d_f64::math")) {
                     offenders.push(p.display().to_string());
                 }
             }

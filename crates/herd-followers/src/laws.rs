@@ -114,12 +114,13 @@ impl LawSolver {
     }
 
     fn d1(&self, cells: &VoronoiCells, out: &mut [Vec2]) {
-        for (i, o) in out.iter_mut().enumerate() {
+        for &i in cells.storage_order() {
+            let i = i as usize;
             let mut v = self.ke[i] + cells.jacobian_diagonal(i) * self.ke[i];
             for (j, b) in cells.neighbours(i) {
                 v += b * self.ke[j];
             }
-            *o = v;
+            out[i] = v;
         }
     }
 

@@ -89,11 +89,11 @@ pub struct VoronoiCells {
     area: Vec<f64>,
     mass: Vec<f64>,
     centroid: Vec<Vec2>,
-    cell_start: Vec<u32>,
-    cell_len: Vec<u32>,
+    /// Per generator: [cell start, cell length, row start, row length].
+    meta: Vec<[u32; 4]>,
+    /// Generator ids in processing (storage) order.
+    order: Vec<u32>,
     cell_vertices: Vec<Vec2>,
-    row_start: Vec<u32>,
-    row_len: Vec<u32>,
     neighbour: Vec<u32>,
     block: Vec<Mat2>,
     diag: Vec<Mat2>,
@@ -230,10 +230,8 @@ impl VoronoiCells {
         resize(&mut self.area, n, 0.0);
         resize(&mut self.mass, n, 0.0);
         resize(&mut self.centroid, n, Vec2::zeros());
-        resize(&mut self.cell_start, n, 0);
-        resize(&mut self.cell_len, n, 0);
-        resize(&mut self.row_start, n, 0);
-        resize(&mut self.row_len, n, 0);
+        resize(&mut self.meta, n, [0; 4]);
+        self.order.clear();
         resize(&mut self.diag, n, Mat2::zeros());
         self.cell_vertices.clear();
         self.neighbour.clear();
@@ -248,7 +246,7 @@ impl VoronoiCells {
             if i >= n {
                 continue;
             }
-            let g = self.generators[i];
+            let g = Vec2::new(v.data().pos.x, v.data().pos.y);
             // One walk around the vertex: left-face circumcentres (the cell, CCW) and the
             // neighbours. The right face of out-edge k is the left face of out-edge k − 1.
             self.poly.clear();
@@ -260,8 +258,9 @@ impl VoronoiCells {
                 self.ring.push((cc, to.id, Vec2::new(to.pos.x, to.pos.y)));
             }
             clip_to_rect(&mut self.poly, &mut self.poly_tmp, rect);
-            self.cell_start[i] = self.cell_vertices.len() as u32;
-            self.cell_len[i] = self.poly.len() as u32;
+            let cell_start = self.cell_vertices.len() as u32;
+            let cell_len = self.poly.len() as u32;
+            self.order.push(i as u32);
             self.cell_vertices.extend_from_slice(&self.poly);
             let (area, c_uniform) = shoelace(&self.poly, g);
             self.area[i] = area;
@@ -280,7 +279,7 @@ impl VoronoiCells {
             self.mass[i] = mass;
             self.centroid[i] = centroid;
             // Ridges: Delaunay edges i → j with a clipped ridge of positive length.
-            self.row_start[i] = self.neighbour.len() as u32;
+            let row_start = self.neighbour.len() as u32;
             let mut d_ii = Mat2::zeros();
             let m = self.ring.len();
             for k in 0..m {
@@ -321,7 +320,7 @@ impl VoronoiCells {
                 self.block.push(s_j * -inv);
                 d_ii += s_i * inv;
             }
-            self.row_len[i] = self.neighbour.len() as u32 - self.row_start[i];
+            self.meta[i] = [cell_start, cell_len, row_start, self.neighbour.len() as u32 - row_start];
             self.diag[i] = d_ii;
         }
         if self.to_separate.is_empty() {
@@ -383,8 +382,8 @@ impl VoronoiCells {
         if i >= self.n {
             return &[];
         }
-        let s = self.cell_start[i] as usize;
-        &self.cell_vertices[s..s + self.cell_len[i] as usize]
+        let [s, l, _, _] = self.meta[i];
+        &self.cell_vertices[s as usize..(s + l) as usize]
     }
 
     /// True when the last computation produced ∂C/∂p.
@@ -396,11 +395,17 @@ impl VoronoiCells {
     /// counter-clockwise. Empty without a Jacobian.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, &Mat2)> + '_ {
         let (s, l) = if i < self.n && self.has_jacobian {
-            (self.row_start[i] as usize, self.row_len[i] as usize)
+            (self.meta[i][2] as usize, self.meta[i][3] as usize)
         } else {
             (0, 0)
         };
         self.neighbour[s..s + l].iter().zip(&self.block[s..s + l]).map(|(&j, b)| (j as usize, b))
+    }
+
+    /// Generator ids in storage order: iterating rows in this order reads the neighbour
+    /// blocks sequentially (used by the laws for cache locality).
+    pub fn storage_order(&self) -> &[u32] {
+        &self.order
     }
 
     /// ∂C_i/∂p_i (zero without a Jacobian or out of range).

@@ -29,6 +29,7 @@ mod figures;
 mod model;
 mod plot;
 mod replay;
+pub mod sweep;
 pub mod synthetic;
 
 use std::path::{Path, PathBuf};

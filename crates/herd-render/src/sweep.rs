@@ -1,0 +1,307 @@
+//! `sweep.svg`: every metric of a batch against every swept key.
+//!
+//! One panel per (metric, key): the x axis is the key's values (a numeric axis when every
+//! value is a number, otherwise one slot per category in the batch's order); each line is one
+//! combination of the other swept keys; each point is the mean over the runs sharing those
+//! values (the seeds), with a bar from the smallest to the largest value. Non-finite and
+//! missing values are left out. The same input gives byte-identical SVG.
+
+use std::collections::BTreeMap;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::RenderError;
+use crate::plot::{FONT, Figure, draw_legend, to_svg};
+
+/// One swept key: its values in batch order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepAxis {
+    /// Dotted scenario key, e.g. `leaders.stiffness`.
+    pub name: String,
+    /// The value labels, one per distinct value, in batch order.
+    pub labels: Vec<String>,
+    /// The values as numbers, when every value is a number (same length as `labels`).
+    pub numeric: Option<Vec<f64>>,
+}
+
+/// One run: the level (index into each axis' `labels`) of every key and its metric values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// One level per axis.
+    pub levels: Vec<usize>,
+    /// One value per metric (`None`: the run has no such value).
+    pub values: Vec<Option<f64>>,
+}
+
+/// The data of `sweep.svg`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPlot {
+    /// Figure title (the batch name).
+    pub title: String,
+    /// The swept keys (panel columns).
+    pub axes: Vec<SweepAxis>,
+    /// Metric names (panel rows).
+    pub metrics: Vec<String>,
+    /// The runs.
+    pub points: Vec<SweepPoint>,
+}
+
+impl SweepPlot {
+    /// Checks that every point and axis has the declared shape.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let bad = |m: String| Err(RenderError::Draw(format!("sweep data: {m}")));
+        if self.axes.is_empty() || self.metrics.is_empty() {
+            return bad(format!("needs at least one key and one metric, got {} and {}", self.axes.len(), self.metrics.len()));
+        }
+        for a in &self.axes {
+            if a.labels.is_empty() {
+                return bad(format!("key `{}` has no values", a.name));
+            }
+            if let Some(n) = &a.numeric {
+                if n.len() != a.labels.len() || n.iter().any(|x| !x.is_finite()) {
+                    return bad(format!("key `{}`: numeric values must be finite, one per label", a.name));
+                }
+            }
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if p.levels.len() != self.axes.len() || p.values.len() != self.metrics.len() {
+                return bad(format!(
+                    "point {i} has {} levels and {} values, expected {} and {}",
+                    p.levels.len(),
+                    p.values.len(),
+                    self.axes.len(),
+                    self.metrics.len()
+                ));
+            }
+            if let Some((k, &l)) = p.levels.iter().enumerate().find(|(k, l)| **l >= self.axes[*k].labels.len()) {
+                return bad(format!("point {i}: level {l} of key `{}` is out of range", self.axes[k].name));
+            }
+        }
+        Ok(())
+    }
+
+    /// The series of panel (metric `m`, key `k`): for each combination of the other keys'
+    /// levels (sorted), the points `(level of k, mean, min, max)` sorted by level.
+    fn series(&self, m: usize, k: usize) -> Vec<(Vec<usize>, Vec<(usize, f64, f64, f64)>)> {
+        let mut groups: BTreeMap<Vec<usize>, BTreeMap<usize, Vec<f64>>> = BTreeMap::new();
+        for p in &self.points {
+            let Some(v) = p.values[m].filter(|v| v.is_finite()) else { continue };
+            let others: Vec<usize> = p.levels.iter().enumerate().filter(|(j, _)| *j != k).map(|(_, l)| *l).collect();
+            groups.entry(others).or_default().entry(p.levels[k]).or_default().push(v);
+        }
+        groups
+            .into_iter()
+            .map(|(others, by_level)| {
+                let pts = by_level
+                    .into_iter()
+                    .map(|(level, vs)| {
+                        let mean = vs.iter().sum::<f64>() / vs.len() as f64;
+                        let lo = vs.iter().copied().fold(f64::INFINITY, f64::min);
+                        let hi = vs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        (level, mean, lo, hi)
+                    })
+                    .collect();
+                (others, pts)
+            })
+            .collect()
+    }
+}
+
+/// Panel width and height, pixels.
+const PANEL_PX: (u32, u32) = (560, 250);
+/// Lines with more series than this get no legend (it would cover the panel).
+const MAX_LEGEND: usize = 8;
+
+struct SweepFigure<'a> {
+    plot: &'a SweepPlot,
+}
+
+/// A y range that shows `lo..hi` with a margin (a single value gets a band around it).
+fn padded(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 1e-12 * hi.abs().max(lo.abs()).max(1e-300) { 0.08 * span } else { 0.1 * hi.abs().max(1e-9) };
+    (lo - pad, hi + pad)
+}
+
+impl SweepFigure<'_> {
+    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, m: usize, k: usize) -> Result<(), RenderError> {
+        let plot = self.plot;
+        let axis = &plot.axes[k];
+        let series = plot.series(m, k);
+        let x_of = |level: usize| axis.numeric.as_ref().map_or(level as f64, |n| n[level]);
+        let (x0, x1) = match &axis.numeric {
+            Some(n) => {
+                let lo = n.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = n.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                padded(lo, hi)
+            }
+            None => (-0.5, axis.labels.len() as f64 - 0.5),
+        };
+        let (mut y_lo, mut y_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (_, pts) in &series {
+            for &(_, _, lo, hi) in pts {
+                y_lo = y_lo.min(lo);
+                y_hi = y_hi.max(hi);
+            }
+        }
+        let (y0, y1) = padded(y_lo, y_hi);
+        let mut chart = ChartBuilder::on(area)
+            .margin(10)
+            .margin_right(18)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(RenderError::draw)?;
+        let category = |x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < axis.labels.len() {
+                axis.labels[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
+        let number = |y: &f64| format!("{y:.3}");
+        let mut mesh = chart.configure_mesh();
+        mesh.bold_line_style(BLACK.mix(0.10))
+            .light_line_style(TRANSPARENT)
+            .x_desc(axis.name.as_str())
+            .y_desc(plot.metrics[m].as_str())
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .y_labels(5)
+            .y_label_formatter(&number);
+        if axis.numeric.is_some() {
+            mesh.x_labels(6).x_label_formatter(&number);
+        } else {
+            mesh.x_labels(axis.labels.len()).x_label_formatter(&category);
+        }
+        mesh.draw().map_err(RenderError::draw)?;
+        if series.is_empty() {
+            return Ok(());
+        }
+        // Spread the series a little along x so their bars do not hide each other.
+        let spread = if axis.numeric.is_some() { 0.01 * (x1 - x0) } else { 0.08 };
+        let centre = 0.5 * (series.len() as f64 - 1.0);
+        for (s, (others, pts)) in series.iter().enumerate() {
+            let colour = Palette99::pick(s).to_rgba();
+            let dx = (s as f64 - centre) * spread;
+            let line: Vec<(f64, f64)> = pts.iter().map(|&(l, mean, _, _)| (x_of(l) + dx, mean)).collect();
+            let drawn =
+                chart.draw_series(LineSeries::new(line.clone(), colour.stroke_width(2))).map_err(RenderError::draw)?;
+            if series.len() > 1 && series.len() <= MAX_LEGEND {
+                let label: Vec<String> = plot
+                    .axes
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != k)
+                    .zip(others)
+                    .map(|((_, a), &l)| format!("{} = {}", a.name, a.labels[l]))
+                    .collect();
+                drawn
+                    .label(label.join(", "))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            }
+            // Min–max bars with short caps (drawn as paths: plotters' ErrorBar is a feature
+            // the workspace does not enable).
+            let cap = 0.006 * (x1 - x0);
+            let bars = pts.iter().flat_map(|&(l, _, lo, hi)| {
+                let x = x_of(l) + dx;
+                [vec![(x, lo), (x, hi)], vec![(x - cap, lo), (x + cap, lo)], vec![(x - cap, hi), (x + cap, hi)]]
+            });
+            chart
+                .draw_series(bars.map(|b| PathElement::new(b, colour.stroke_width(1))))
+                .map_err(RenderError::draw)?;
+            chart
+                .draw_series(line.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
+                .map_err(RenderError::draw)?;
+        }
+        if series.len() > 1 && series.len() <= MAX_LEGEND {
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        }
+        Ok(())
+    }
+}
+
+impl Figure for SweepFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.plot.axes.len().max(1) as u32;
+        let rows = self.plot.metrics.len().max(1) as u32;
+        (PANEL_PX.0 * cols, 50 + PANEL_PX.1 * rows)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+        let title = format!("Batch `{}`: mean over seeds, bars from min to max", self.plot.title);
+        let body = root.titled(&title, (FONT, 22)).map_err(RenderError::draw)?;
+        let panels = body.split_evenly((self.plot.metrics.len(), self.plot.axes.len()));
+        for (i, panel) in panels.iter().enumerate() {
+            self.panel(panel, i / self.plot.axes.len(), i % self.plot.axes.len())?;
+        }
+        Ok(())
+    }
+}
+
+/// `sweep.svg` of a batch: each metric (rows) against each swept key (columns).
+pub fn render_sweep_svg(plot: &SweepPlot) -> Result<String, RenderError> {
+    plot.validate()?;
+    to_svg(&SweepFigure { plot })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plot() -> SweepPlot {
+        let axes = vec![
+            SweepAxis { name: "leaders.stiffness".into(), labels: vec!["100".into(), "200".into()], numeric: Some(vec![100.0, 200.0]) },
+            SweepAxis { name: "followers.law".into(), labels: vec!["lloyd".into(), "tvd-c".into()], numeric: None },
+        ];
+        let mut points = vec![];
+        for a in 0..2 {
+            for b in 0..2 {
+                for seed in 0..3 {
+                    let v = (a * 2 + b) as f64 + 0.1 * seed as f64;
+                    points.push(SweepPoint { levels: vec![a, b], values: vec![Some(v), if seed == 0 { None } else { Some(f64::NAN) }] });
+                }
+            }
+        }
+        SweepPlot { title: "t".into(), axes, metrics: vec!["m1".into(), "m2".into()], points }
+    }
+
+    #[test]
+    fn series_are_means_and_ranges_over_seeds() {
+        let p = plot();
+        let s = p.series(0, 0);
+        // Two series (one per law), each with two stiffness levels.
+        assert_eq!(s.len(), 2);
+        let (others, pts) = &s[1];
+        assert_eq!(others, &vec![1]);
+        let (level, mean, lo, hi) = pts[1];
+        assert_eq!(level, 1);
+        assert!((mean - 3.1).abs() < 1e-12 && (lo - 3.0).abs() < 1e-12 && (hi - 3.2).abs() < 1e-12);
+        // A metric without finite values has no series.
+        assert!(p.series(1, 0).is_empty());
+    }
+
+    #[test]
+    fn sweep_svg_is_deterministic_and_names_the_keys() {
+        let p = plot();
+        let a = render_sweep_svg(&p).unwrap();
+        assert_eq!(a, render_sweep_svg(&p).unwrap());
+        assert!(a.contains("leaders.stiffness") && a.contains("tvd-c") && a.contains("m2"));
+    }
+
+    #[test]
+    fn malformed_points_are_errors() {
+        let mut p = plot();
+        p.points[0].levels = vec![5, 0];
+        assert!(render_sweep_svg(&p).is_err());
+        p.points[0].levels = vec![0];
+        assert!(render_sweep_svg(&p).is_err());
+        p.axes.clear();
+        assert!(render_sweep_svg(&p).is_err());
+    }
+}

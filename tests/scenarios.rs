@@ -1,0 +1,160 @@
+//! Every bundled scenario, run end to end through the `herd` binary, reaches its expected
+//! outcome; and the output files have the exact columns and record times tools rely on.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The Lemma's strain bound e* = 3 − 2√2.
+const LEMMA_BOUND: f64 = 0.171_572_875_253_809_9;
+/// The default safe distance δ.
+const DELTA_M: f64 = 0.2;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn herd(args: &[&str]) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_herd")).args(args).output().expect("run herd");
+    assert!(out.status.success(), "herd {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+fn run(name: &str, extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = root().join("scenarios").join(format!("{name}.toml"));
+    let mut args = vec!["run", scenario.to_str().unwrap(), "-o", dir.path().to_str().unwrap()];
+    args.extend_from_slice(extra);
+    herd(&args);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["name"], name);
+    (dir, summary)
+}
+
+fn metric(s: &serde_json::Value, key: &str) -> f64 {
+    s["metrics"][key].as_f64().unwrap_or_else(|| panic!("metric {key} missing in {s}"))
+}
+
+fn assert_safe_passage(s: &serde_json::Value) {
+    assert_eq!(s["status"], "goal_reached", "{s}");
+    let strain = metric(s, "max_strain");
+    assert!(strain < LEMMA_BOUND, "max strain {strain} not below the Lemma's bound: {s}");
+    let clearance = metric(s, "min_leader_clearance_m");
+    assert!(clearance > DELTA_M, "a leader came within δ of an obstacle ({clearance} m): {s}");
+    assert_eq!(s["metrics"]["max_followers_outside"], 0, "{s}");
+}
+
+fn csv(path: &Path) -> (String, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_owned();
+    (header, lines.map(|l| l.split(',').map(str::to_owned).collect()).collect())
+}
+
+#[test]
+fn paper_reaches_the_goal_within_the_lemma_bound_and_writes_every_output() {
+    let (dir, s) = run("paper", &[]);
+    assert_safe_passage(&s);
+    let (e0, e1) = (metric(&s, "coverage_error_initial"), metric(&s, "coverage_error_final"));
+    assert!(e1 < 0.01 * e0, "E_c {e0} → {e1}: followers did not converge");
+    for f in ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html", "path.csv"] {
+        assert!(dir.path().join(f).metadata().unwrap().len() > 100, "{f} missing or empty");
+    }
+    // Exact columns, record times at exact multiples of every_s, one row per robot per time.
+    let (h, leaders) = csv(&dir.path().join("leaders.csv"));
+    assert_eq!(h, "t,id,x,y,vx,vy");
+    let (h, followers) = csv(&dir.path().join("followers.csv"));
+    assert_eq!(h, "t,id,x,y,vx,vy,mesh,u,v");
+    let (h, metrics) = csv(&dir.path().join("metrics.csv"));
+    assert_eq!(h, "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside");
+    assert_eq!(leaders.len(), 10 * metrics.len());
+    assert_eq!(followers.len(), 20 * metrics.len());
+    for (j, row) in metrics.iter().enumerate() {
+        let t: f64 = row[0].parse().unwrap();
+        assert!((t - j as f64 * 0.05).abs() < 1e-9, "record {j} at t = {t}");
+        assert_eq!(row[0], leaders[10 * j][0]);
+        assert_eq!(row[0], followers[20 * j][0]);
+    }
+    // Virtual coordinates lie in Q̃ = [0, 4] × [0, 1], in the follower's mesh [h−1, h] up to
+    // the point-location hysteresis band of 2 % of ℓ on either side (MATH §4.6).
+    let band = 0.02 + 1e-6;
+    for row in &followers {
+        let mesh: usize = row[6].parse().unwrap();
+        let (u, v): (f64, f64) = (row[7].parse().unwrap(), row[8].parse().unwrap());
+        assert!((1..=4).contains(&mesh), "{row:?}");
+        assert!((mesh as f64 - 1.0 - band..=mesh as f64 + band).contains(&u), "{row:?}");
+        assert!((-1e-6..=1.0 + 1e-6).contains(&v), "{row:?}");
+    }
+    let (h, path) = csv(&dir.path().join("path.csv"));
+    assert_eq!(h, "s,x,y");
+    for w in path.windows(2) {
+        let d = |r: &Vec<String>| (r[1].parse::<f64>().unwrap(), r[2].parse::<f64>().unwrap());
+        let ((x0, y0), (x1, y1)) = (d(&w[0]), d(&w[1]));
+        assert!(((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt() <= 0.05 + 1e-9);
+    }
+}
+
+#[test]
+fn open_field_tracking_and_coverage_errors_go_to_zero() {
+    let (_dir, s) = run("open-field", &["--no-figures", "--no-replay"]);
+    assert_eq!(s["status"], "goal_reached", "{s}");
+    assert!(metric(&s, "tracking_error_final_m") < 0.01, "{s}");
+    assert!(metric(&s, "coverage_error_final") < 0.02, "{s}");
+    assert!(s["metrics"]["min_leader_clearance_m"].is_null(), "no obstacles, no clearance: {s}");
+}
+
+#[test]
+fn gate_is_passed_without_touching_the_posts() {
+    let (_dir, s) = run("gate", &["--no-figures", "--no-replay"]);
+    assert_safe_passage(&s);
+}
+
+#[test]
+fn slalom_is_passed_safely() {
+    let (_dir, s) = run("slalom", &["--no-figures", "--no-replay"]);
+    assert_safe_passage(&s);
+    assert!(metric(&s, "coverage_error_final") < 0.02, "{s}");
+}
+
+#[test]
+fn crowd_of_two_thousand_followers_is_herded_to_the_goal() {
+    let (dir, s) = run("crowd", &["--no-replay"]);
+    assert_safe_passage(&s);
+    let (e0, e1) = (metric(&s, "coverage_error_initial"), metric(&s, "coverage_error_final"));
+    assert!(e1 < 0.02 * e0, "E_c {e0} → {e1}");
+    let (_, followers) = csv(&dir.path().join("followers.csv"));
+    assert_eq!(followers.len() % 2000, 0);
+}
+
+#[test]
+fn leaders_command_runs_layers_one_and_two_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = root().join("scenarios/paper.toml");
+    herd(&["leaders", scenario.to_str().unwrap(), "-o", dir.path().to_str().unwrap()]);
+    let (h, rows) = csv(&dir.path().join("leaders.csv"));
+    assert_eq!(h, "t,id,x,y,vx,vy");
+    assert!(rows.len() > 10 * 100 && rows.len() % 10 == 0);
+    assert!(dir.path().join("path.csv").exists());
+    assert!(!dir.path().join("followers.csv").exists());
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "goal_reached");
+    assert!(summary["metrics"]["coverage_error_final"].is_null());
+}
+
+#[test]
+fn check_prints_the_resolved_scenario_which_loads_again_unchanged() {
+    for name in ["paper", "open-field", "gate", "slalom", "crowd", "crowd-20k"] {
+        let scenario = root().join("scenarios").join(format!("{name}.toml"));
+        let out = herd(&["check", scenario.to_str().unwrap()]);
+        let resolved = String::from_utf8(out.stdout).unwrap();
+        for section in ["[world]", "[start]", "[goal]", "[planner]", "[leaders]", "[followers]", "[sim]", "[output]"] {
+            assert!(resolved.contains(section), "{name}: {section} missing from\n{resolved}");
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let again = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&again, &resolved).unwrap();
+        let out = herd(&["check", again.to_str().unwrap()]);
+        assert_eq!(String::from_utf8(out.stdout).unwrap(), resolved, "{name}: resolving is not idempotent");
+    }
+}
