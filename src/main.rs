@@ -85,6 +85,30 @@ enum Command {
         #[arg(long)]
         t_max_s: Option<f64>,
     },
+    /// Run a batch file: a parameter sweep times a list of seeds, plus explicit cases, in
+    /// parallel, each run into OUT/runs/<id>/; then batch.csv, batch.json and sweep.svg.
+    /// Re-running skips finished runs (resume); see docs/cluster.md.
+    Batch(BatchArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct BatchArgs {
+    /// Batch file (TOML).
+    batch: PathBuf,
+    /// Parallel runs (default: all cores).
+    #[arg(short = 'j', long = "jobs", value_parser = clap::value_parser!(u32).range(1..))]
+    jobs: Option<u32>,
+    /// Output folder (default: out/<batch name>/).
+    #[arg(short = 'o', long = "out")]
+    out: Option<PathBuf>,
+    /// Run only slice K of N (0 <= K < N, e.g. $SLURM_ARRAY_TASK_ID/N); batch.csv is then
+    /// written by --merge.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<herd_sim::Shard>,
+    /// Run nothing: assemble batch.csv, batch.json and sweep.svg from the run folders of all
+    /// shards; fails if any run is missing.
+    #[arg(long, conflicts_with = "shard")]
+    merge: bool,
 }
 
 /// Peak resident memory of this process so far (VmHWM), MiB; None where /proc is absent.
@@ -240,6 +264,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Leaders { scenario, out } => simulate(scenario, out, RunMode::LeadersOnly, false, false),
         Command::Run { scenario, out, no_figures, no_replay } => simulate(scenario, out, RunMode::Full, no_figures, no_replay),
         Command::Bench { scenario, repeat, t_max_s } => bench(scenario, repeat, t_max_s),
+        Command::Batch(args) => batch(args),
     }
 }
 
@@ -256,5 +281,99 @@ fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: 
     let report = run_scenario(&loaded, &dir, mode, &mut progress).with_context(|| format!("{}", scenario.display()))?;
     drop(progress);
     print_summary(&report, &dir);
+    Ok(())
+}
+
+/// A batch error as an anyhow error; an invalid batch file keeps its `ScenarioError` in the
+/// chain, so `main` exits with status 2.
+fn batch_error(e: herd_sim::BatchError) -> anyhow::Error {
+    match e {
+        herd_sim::BatchError::Input(inner) => anyhow::Error::new(inner).context("invalid batch"),
+        other => anyhow::Error::new(other),
+    }
+}
+
+/// The batch progress bar (runs done, failed, ETA), on a terminal only.
+struct BatchProgress {
+    bar: Option<ProgressBar>,
+    failed: std::sync::atomic::AtomicUsize,
+}
+
+impl herd_sim::batch::BatchObserver for BatchProgress {
+    fn start(&self, to_run: usize, already_done: usize) {
+        if already_done > 0 {
+            outln!("{already_done} runs already complete, {to_run} to run");
+        }
+        if let Some(bar) = &self.bar {
+            bar.set_length(to_run as u64);
+            bar.set_message("failed 0");
+            bar.reset_eta();
+        }
+    }
+
+    fn finished(&self, run: &herd_sim::batch::BatchRun, outcome: &herd_sim::batch::RunOutcome) {
+        use std::sync::atomic::Ordering;
+        let failed = if let herd_sim::batch::RunOutcome::Failed(f) = outcome {
+            let msg = format!("run {} (#{}) failed: {}", run.id, run.index + 1, f.error);
+            match &self.bar {
+                Some(bar) => bar.println(msg),
+                None => eprintln!("{msg}"),
+            }
+            self.failed.fetch_add(1, Ordering::Relaxed) + 1
+        } else {
+            self.failed.load(Ordering::Relaxed)
+        };
+        if let Some(bar) = &self.bar {
+            bar.set_message(format!("failed {failed}"));
+            bar.inc(1);
+        }
+    }
+}
+
+fn batch(args: BatchArgs) -> Result<()> {
+    let plan = herd_sim::load_batch(&args.batch).map_err(batch_error)?;
+    let out = args.out.unwrap_or_else(|| plan.default_out_dir());
+    let report = if args.merge {
+        herd_sim::merge_batch(&plan, &out).map_err(batch_error)?
+    } else {
+        let selected = plan.selected(args.shard).count();
+        let shard = args.shard.map_or_else(String::new, |s| format!(", shard {s}"));
+        outln!("batch `{}`: {} runs{shard} of {} into {}", plan.name, selected, plan.runs.len(), out.display());
+        let progress = BatchProgress {
+            bar: std::io::stderr().is_terminal().then(|| {
+                let bar = ProgressBar::new(selected as u64);
+                bar.set_style(
+                    ProgressStyle::with_template("{spinner} [{bar:40}] {pos}/{len} runs, {msg}, {elapsed_precise} eta {eta}")
+                        .expect("valid template")
+                        .progress_chars("=> "),
+                );
+                bar
+            }),
+            failed: std::sync::atomic::AtomicUsize::new(0),
+        };
+        let options = herd_sim::BatchOptions { jobs: args.jobs.map_or(0, |j| j as usize), shard: args.shard };
+        let report = herd_sim::run_batch(&plan, &out, &options, &progress).map_err(batch_error);
+        if let Some(bar) = &progress.bar {
+            bar.finish_and_clear();
+        }
+        report?
+    };
+    let counts: Vec<String> = report.counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    outln!("{} runs: {} (ran {}, skipped {} already complete)", report.total, counts.join(", "), report.ran, report.skipped);
+    for f in &report.files {
+        outln!("wrote {}", f.display());
+    }
+    if !report.missing.is_empty() {
+        let shown: Vec<&str> = report.missing.iter().take(10).map(String::as_str).collect();
+        let more = if report.missing.len() > 10 { ", ..." } else { "" };
+        anyhow::bail!(
+            "{}: {} of {} runs have no results in {} (missing: {}{more}); run the missing shards, then --merge again",
+            args.batch.display(),
+            report.missing.len(),
+            report.total,
+            out.join("runs").display(),
+            shown.join(", ")
+        );
+    }
     Ok(())
 }

@@ -158,3 +158,30 @@ fn check_prints_the_resolved_scenario_which_loads_again_unchanged() {
         assert_eq!(String::from_utf8(out.stdout).unwrap(), resolved, "{name}: resolving is not idempotent");
     }
 }
+
+#[test]
+fn every_coverage_law_drives_the_coverage_error_down_on_the_paper_scenario() {
+    let base = std::fs::read_to_string(root().join("scenarios/paper.toml")).unwrap();
+    // Final E_c as a fraction of the initial one, per law: TVD-C is exact (ė = −K e), TVD-D1 is
+    // its one-hop truncation; Lloyd and the block-Jacobi form converge more slowly.
+    for (law, fraction) in [("tvd-c", 0.005), ("tvd-d1", 0.005), ("lloyd", 0.02), ("block-jacobi", 0.05)] {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("paper.toml");
+        std::fs::write(&file, format!("{base}\n[followers]\nlaw = \"{law}\"\n")).unwrap();
+        let out = dir.path().join("out");
+        herd(&["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--no-figures", "--no-replay"]);
+        let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["status"], "goal_reached", "{law}: {s}");
+        let (e0, e1) = (metric(&s, "coverage_error_initial"), metric(&s, "coverage_error_final"));
+        assert!(e1 < fraction * e0, "{law}: E_c {e0} → {e1}, expected below {fraction} of the start");
+        let outside = s["metrics"]["max_followers_outside"].as_u64().unwrap();
+        if law == "block-jacobi" {
+            // The paper's displayed per-agent form ignores the neighbour blocks of ∂C/∂p; from a
+            // random start it overshoots and lets some followers leave the moving domain for a
+            // while (they are counted and brought back). Measured: 9 of 20 at worst.
+            assert!(outside <= 20, "{law}: {s}");
+        } else {
+            assert_eq!(outside, 0, "{law}: followers left the domain: {s}");
+        }
+    }
+}

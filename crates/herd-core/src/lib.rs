@@ -31,7 +31,7 @@ pub mod rng;
 pub mod world;
 
 pub use config::{GoalConfig, ObstacleConfig, ShapeKind, StartConfig, WorldConfig};
-pub use domain::{DomainView, LeaderDomain, Mesh, ladder_meshes, mesh_count};
+pub use domain::{DomainView, LeaderDomain, Mesh, ladder_meshes, ladder_rest_positions, mesh_count};
 pub use error::InvalidKey;
 pub use geom::{Aabb2, Pose2, Vec2};
 pub use planner::{PathPlanner, PlanError, PlanningProblem};

@@ -92,7 +92,7 @@ pub struct DensityConfig {
 
 /// `[followers]`.
 ///
-/// `Default` (also what an empty table parses to, except `max_speed_mps`, see there):
+/// `Default` (also exactly what an empty table parses to):
 /// `count = 20`, `init = "random-in-domain"`, `law = "tvd-d1"`, `gain = 2.0`,
 /// `transform = "perspective"`, `max_speed_mps = 3.0`, `update_period_s = 0.005`,
 /// uniform density.
@@ -117,9 +117,10 @@ pub struct FollowersConfig {
     /// Mesh map.
     #[serde(default)]
     pub transform: TransformKind,
-    /// World speed limit, m/s (> 0). A missing key means *no limit*; `Default` uses 3.0.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_speed_mps: Option<f64>,
+    /// World speed limit of every follower, m/s (> 0); default 3.0. `inf` (TOML's infinity)
+    /// means no limit.
+    #[serde(default = "FollowersConfig::default_max_speed")]
+    pub max_speed_mps: f64,
     /// Zero-order-hold period between coverage updates, seconds (> 0). Used by the
     /// integration crate to decide when to call [`crate::Coverage::update`].
     #[serde(default = "FollowersConfig::default_update_period")]
@@ -145,6 +146,10 @@ impl FollowersConfig {
     fn default_gain() -> f64 {
         Self::DEFAULT_GAIN
     }
+    fn default_max_speed() -> f64 {
+        Self::DEFAULT_MAX_SPEED_MPS
+    }
+
     fn default_update_period() -> f64 {
         Self::DEFAULT_UPDATE_PERIOD_S
     }
@@ -183,8 +188,11 @@ impl FollowersConfig {
             (_, None) => {}
         }
         require_positive("gain", self.gain)?;
-        if let Some(v) = self.max_speed_mps {
-            require_positive("max_speed_mps", v)?;
+        if !(self.max_speed_mps > 0.0) {
+            return Err(InvalidKey::new(
+                "max_speed_mps",
+                format!("must be > 0 (or inf for no limit), got {}", self.max_speed_mps),
+            ));
         }
         require_positive("update_period_s", self.update_period_s)?;
         match self.density.kind {
@@ -228,7 +236,7 @@ impl Default for FollowersConfig {
             law: LawKind::TvdD1,
             gain: Self::DEFAULT_GAIN,
             transform: TransformKind::Perspective,
-            max_speed_mps: Some(Self::DEFAULT_MAX_SPEED_MPS),
+            max_speed_mps: Self::DEFAULT_MAX_SPEED_MPS,
             update_period_s: Self::DEFAULT_UPDATE_PERIOD_S,
             density: DensityConfig::default(),
         }
@@ -240,12 +248,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn empty_table_parses_to_defaults_without_speed_limit() {
+    fn empty_table_parses_to_defaults() {
         let cfg: FollowersConfig = toml::from_str("").unwrap();
-        let expected = FollowersConfig { max_speed_mps: None, ..FollowersConfig::default() };
-        assert_eq!(cfg, expected);
+        assert_eq!(cfg, FollowersConfig::default());
         assert!(cfg.validate().is_ok());
-        assert_eq!(FollowersConfig::default().max_speed_mps, Some(3.0));
+        assert_eq!(cfg.max_speed_mps, 3.0);
+        let unlimited: FollowersConfig = toml::from_str("max_speed_mps = inf").unwrap();
+        assert!(unlimited.validate().is_ok() && unlimited.max_speed_mps.is_infinite());
+        let text = toml::to_string(&unlimited).unwrap();
+        assert_eq!(toml::from_str::<FollowersConfig>(&text).unwrap(), unlimited);
     }
 
     #[test]
@@ -309,9 +320,11 @@ mod tests {
         cfg.count = 0;
         assert_eq!(cfg.validate().unwrap_err().key, "count");
         cfg.count = 5;
-        cfg.max_speed_mps = Some(f64::NAN);
+        cfg.max_speed_mps = f64::NAN;
         assert_eq!(cfg.validate().unwrap_err().key, "max_speed_mps");
-        cfg.max_speed_mps = None;
+        cfg.max_speed_mps = -1.0;
+        assert_eq!(cfg.validate().unwrap_err().key, "max_speed_mps");
+        cfg.max_speed_mps = f64::INFINITY;
         cfg.update_period_s = -1.0;
         assert_eq!(cfg.validate().unwrap_err().key, "update_period_s");
         cfg.update_period_s = 0.005;

@@ -147,7 +147,7 @@ impl Coverage {
         let mut me = Self {
             law: cfg.law,
             gain: cfg.gain,
-            max_speed_mps: cfg.max_speed_mps,
+            max_speed_mps: cfg.max_speed_mps.is_finite().then_some(cfg.max_speed_mps),
             density: Density::from_config(&cfg.density),
             maps,
             positions,

@@ -10,8 +10,7 @@
 //!   their transpose, started from the solution itself, which A⁻¹ has already tilted towards the
 //!   smallest singular direction). Both are lower bounds that are usually tight. When the
 //!   estimate exceeds [`TVD_C_MAX_CONDITION`], the factorisation fails or the solution is not
-//!   finite, the law falls back to `tvd-d1` for that step and says so in [`LawOutcome`].
-//!   ([`hager_inverse_one_norm`] gives the 1-norm alternative, for diagnostics.);
+//!   finite, the law falls back to `tvd-d1` for that step and says so in [`LawOutcome`];
 //! * `block-jacobi`: `p̃̇_i = (I − J_ii)⁻¹ K e_i` (Lloyd for a block with |det| < 1e-12).
 
 use crate::config::LawKind;
@@ -163,42 +162,6 @@ impl LawSolver {
         }
         outcome
     }
-}
-
-/// Hager's estimate of ‖A⁻¹‖₁ from a factorisation of A (at most 5 iterations); `x` and `z`
-/// are scratch buffers.
-pub fn hager_inverse_one_norm<S: SolveCore<f64>>(lu: &S, dim: usize, x: &mut Vec<f64>, z: &mut Vec<f64>) -> f64 {
-    x.clear();
-    x.resize(dim, 1.0 / dim as f64);
-    z.clear();
-    z.resize(dim, 0.0);
-    let mut estimate = 0.0;
-    let mut last_j = usize::MAX;
-    for _ in 0..5 {
-        // y = A⁻¹ x
-        lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(x, dim, 1));
-        let y_norm: f64 = x.iter().map(|v| v.abs()).sum();
-        if !y_norm.is_finite() {
-            return f64::INFINITY;
-        }
-        estimate = f64::max(estimate, y_norm);
-        // z = A⁻ᵀ sign(y)
-        for (zi, yi) in z.iter_mut().zip(x.iter()) {
-            *zi = if *yi >= 0.0 { 1.0 } else { -1.0 };
-        }
-        lu.solve_transpose_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(z, dim, 1));
-        let (j, zmax) =
-            z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| if v.abs() > b.1 { (k, v.abs()) } else { b });
-        // Hager's test: stop when ‖z‖∞ ≤ zᵀ x_prev (x_prev uniform at first, then e_{last_j}).
-        let zx = if last_j == usize::MAX { z.iter().sum::<f64>() / dim as f64 } else { z[last_j] };
-        if zmax <= zx || j == last_j || !zmax.is_finite() {
-            break;
-        }
-        last_j = j;
-        x.iter_mut().for_each(|v| *v = 0.0);
-        x[j] = 1.0;
-    }
-    estimate
 }
 
 /// `out = A x` (or `Aᵀ x`) for A = I − ∂C/∂p, stacked (u, v) per generator.

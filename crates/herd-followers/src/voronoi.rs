@@ -394,11 +394,8 @@ impl VoronoiCells {
     /// The Voronoi neighbours of `i` (ridge of positive length) with the blocks ∂C_i/∂p_j,
     /// counter-clockwise. Empty without a Jacobian.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, &Mat2)> + '_ {
-        let (s, l) = if i < self.n && self.has_jacobian {
-            (self.meta[i][2] as usize, self.meta[i][3] as usize)
-        } else {
-            (0, 0)
-        };
+        let (s, l) =
+            if i < self.n && self.has_jacobian { (self.meta[i][2] as usize, self.meta[i][3] as usize) } else { (0, 0) };
         self.neighbour[s..s + l].iter().zip(&self.block[s..s + l]).map(|(&j, b)| (j as usize, b))
     }
 

@@ -7,7 +7,7 @@ use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::{Coverage, FollowersConfig, InitKind, LawKind, TransformKind};
 
 fn cfg(law: LawKind, count: usize) -> FollowersConfig {
-    FollowersConfig { law, count, max_speed_mps: None, ..FollowersConfig::default() }
+    FollowersConfig { law, count, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() }
 }
 
 /// Runs `seconds` with coverage updates every `period` and Euler steps of `dt`.
@@ -176,7 +176,7 @@ fn followers_outside_are_counted_and_brought_back() {
         herd_followers::coverage::grid_points(10, 4.0, 1.0).map(|p| Vec2::new(-p.x, 0.5 - p.y)).collect();
     pts.push(Vec2::new(-1.5, 1.2)); // beside the left rail
     pts.push(Vec2::new(0.6, 0.1)); // ahead of the head
-    let c = FollowersConfig { max_speed_mps: Some(3.0), ..cfg(LawKind::TvdD1, 12) };
+    let c = FollowersConfig { max_speed_mps: 3.0, ..cfg(LawKind::TvdD1, 12) };
     let mut cov = Coverage::from_world_positions(&c, &d, pts).unwrap();
     let r = *cov.update(&d).unwrap();
     assert_eq!(r.metrics.outside, 2);
@@ -240,4 +240,28 @@ fn coincident_followers_separate() {
         .map(|(i, j)| (p[i] - p[j]).norm())
         .fold(f64::INFINITY, f64::min);
     assert!(min_d > 0.1, "followers spread out, min distance {min_d}");
+}
+
+#[test]
+fn a_single_follower_goes_to_the_centre_of_q() {
+    let d = rest_domain(6, Vec2::new(1.0, 2.0), 0.4, 1.0);
+    let mut cov =
+        Coverage::from_world_positions(&cfg(LawKind::TvdD1, 1), &d, vec![d.positions[0] * 0.9 + d.positions[5] * 0.1])
+            .unwrap();
+    for _ in 0..2000 {
+        cov.update(&d).unwrap();
+        cov.advance(0.005).unwrap();
+    }
+    let l = cov.locate_all(&d).unwrap()[0];
+    // tolerance: 1e-6 m from the centroid (1, 0.5) of Q̃ = [0, 2] × [0, 1]
+    assert!((l.p_virtual - Vec2::new(1.0, 0.5)).norm() < 1e-6, "{l:?}");
+}
+
+#[test]
+fn the_crate_depends_on_herd_core_only() {
+    let manifest = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml")).unwrap();
+    for forbidden in ["herd-leaders", "herd-planner", "herd-sim", "herd-render"] {
+        assert!(!manifest.contains(forbidden), "herd-followers must not depend on {forbidden}");
+    }
+    assert!(manifest.contains("herd-core.workspace = true"));
 }

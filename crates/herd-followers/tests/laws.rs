@@ -22,11 +22,6 @@ fn dense_i_minus_j(vc: &VoronoiCells) -> DMatrix<f64> {
     a
 }
 
-#[allow(dead_code)]
-fn one_norm(m: &DMatrix<f64>) -> f64 {
-    (0..m.ncols()).map(|c| m.column(c).iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)
-}
-
 #[test]
 fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
     let mut rng = seeded_stream(41, Stream::Misc);
@@ -49,16 +44,12 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
         let mut out = vec![Vec2::zeros(); n];
         let outcome = solver.apply(LawKind::TvdC, 2.0, &vc, &mut out);
         let a = dense_i_minus_j(&vc);
-        let inv = a.clone().try_inverse().unwrap();
-        let exact_cond1 = one_norm(&a) * one_norm(&inv);
         let sv = a.singular_values();
         let exact_cond2 = sv.max() / sv.min();
         let est = outcome.condition_estimate.unwrap();
         // The power-iteration estimate is a lower bound. tolerance: within [0.5, 1 + 1e-9] × cond₂
         assert!(est <= exact_cond2 * (1.0 + 1e-9) && est >= 0.5 * exact_cond2, "est {est}, exact {exact_cond2}");
         assert_eq!(outcome.fell_back, est > herd_followers::TVD_C_MAX_CONDITION);
-        // Hager's 1-norm estimate (diagnostic): a lower bound, tolerance within [0.3, 1 + 1e-9] × cond₁
-        assert!(exact_cond1 >= exact_cond2 / (2.0 * n as f64));
         max_cond2 = max_cond2.max(exact_cond2);
         let ke = DVector::from_iterator(
             2 * n,

@@ -127,7 +127,7 @@ fn gaussian_centroids_match_brute_force_quadrature() {
         let pts = random_points(&mut rng, 25, rect);
         vc.compute(&pts, rect, &default, false).unwrap();
         brute.compute(&pts, rect, &fine, false).unwrap();
-        // Grid check of the fine rule itself: 4000×1000 midpoints, nearest generator.
+        // Grid check of the fine rule itself: 2000×500 midpoints, nearest generator.
         let (nx, ny) = (2000, 500);
         let mut m = vec![0.0; pts.len()];
         let mut mq = vec![Vec2::zeros(); pts.len()];

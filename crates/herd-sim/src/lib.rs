@@ -16,12 +16,14 @@
 #![warn(missing_docs)]
 
 mod docindex;
+pub mod batch;
 pub mod output;
 pub mod plan;
 pub mod run;
 pub mod scenario;
 pub mod summary;
 
+pub use batch::{BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, merge_batch, run_batch};
 pub use output::OutputError;
 pub use run::{RunMode, RunObserver, RunReport, run_scenario};
 pub use summary::{RunStatus, RunSummary, SummaryMetrics};
