@@ -12,9 +12,18 @@ const CASES: &[(&str, &[&str])] = &[
     ("nan_radius.toml", &["nan_radius.toml:6:1", "key `world.obstacles[0].radius`", "finite"]),
     ("missing_goal.toml", &["missing_goal.toml", "missing field `goal`"]),
     ("bounds_unordered.toml", &["bounds_unordered.toml:2:1", "key `world.bounds`", "below and left"]),
-    ("nonconvex_polygon.toml", &["nonconvex_polygon.toml:5:1", "key `world.obstacles[0].points`", "not strictly convex"]),
-    ("key_not_for_shape.toml", &["key_not_for_shape.toml:7:1", "key `world.obstacles[0].half_extents`", "not used by shape = \"circle\""]),
-    ("start_in_obstacle.toml", &["start_in_obstacle.toml:8:1", "key `start.position`", "inside obstacle world.obstacles[0]"]),
+    (
+        "nonconvex_polygon.toml",
+        &["nonconvex_polygon.toml:5:1", "key `world.obstacles[0].points`", "not strictly convex"],
+    ),
+    (
+        "key_not_for_shape.toml",
+        &["key_not_for_shape.toml:7:1", "key `world.obstacles[0].half_extents`", "not used by shape = \"circle\""],
+    ),
+    (
+        "start_in_obstacle.toml",
+        &["start_in_obstacle.toml:8:1", "key `start.position`", "inside obstacle world.obstacles[0]"],
+    ),
     ("goal_outside_bounds.toml", &["goal_outside_bounds.toml:10:1", "key `goal.position`", "outside the world bounds"]),
     ("unknown_planner.toml", &["unknown_planner.toml:12:1", "key `planner.kind`", "rrt-star"]),
     ("odd_leaders.toml", &["odd_leaders.toml:12:1", "key `leaders.count`", "7"]),
@@ -43,11 +52,10 @@ fn every_broken_file_is_rejected_with_its_key_and_exit_code_2() {
         let path = dir.join(file);
         for cmd in ["check", "plan"] {
             let out_dir = tempfile::tempdir().unwrap();
-            let out = herd(&[cmd, path.to_str().unwrap(), "-o", out_dir.path().to_str().unwrap()][..if cmd == "check" {
-                2
-            } else {
-                4
-            }]);
+            let out = herd(
+                &[cmd, path.to_str().unwrap(), "-o", out_dir.path().to_str().unwrap()]
+                    [..if cmd == "check" { 2 } else { 4 }],
+            );
             let stderr = String::from_utf8_lossy(&out.stderr);
             if out.status.code() != Some(2) {
                 failures.push(format!("{cmd} {file}: exit {:?}, stderr: {stderr}", out.status.code()));
@@ -78,7 +86,9 @@ fn missing_file_is_a_clear_error() {
 fn unreachable_goal_fails_with_exit_1_and_leaves_no_files() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/unreachable.toml");
     for kind in ["a-star", "dijkstra", "potential-field"] {
-        let text = std::fs::read_to_string(&path).unwrap().replace("clearance_m = 0.5", &format!("clearance_m = 0.5\nkind = \"{kind}\""));
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("clearance_m = 0.5", &format!("clearance_m = 0.5\nkind = \"{kind}\""));
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("wall.toml");
         std::fs::write(&file, text).unwrap();

@@ -188,7 +188,7 @@ impl FollowersConfig {
             (_, None) => {}
         }
         require_positive("gain", self.gain)?;
-        if !(self.max_speed_mps > 0.0) {
+        if self.max_speed_mps.is_nan() || self.max_speed_mps <= 0.0 {
             return Err(InvalidKey::new(
                 "max_speed_mps",
                 format!("must be > 0 (or inf for no limit), got {}", self.max_speed_mps),

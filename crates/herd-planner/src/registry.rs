@@ -51,6 +51,12 @@ mod tests {
     fn unknown_kind_is_an_error_listing_the_kinds() {
         let cfg = PlannerConfig { kind: "rrt".into(), ..PlannerConfig::default() };
         let err = planner_from_config(&cfg).unwrap_err().to_string();
-        assert!(err.contains("[planner]") && err.contains("key `kind`") && err.contains("a-star") && err.contains("\"rrt\""), "{err}");
+        assert!(
+            err.contains("[planner]")
+                && err.contains("key `kind`")
+                && err.contains("a-star")
+                && err.contains("\"rrt\""),
+            "{err}"
+        );
     }
 }

@@ -59,7 +59,13 @@ fn fixed(x: f64, decimals: usize) -> String {
 fn push_fixed(line: &mut String, x: f64, decimals: usize) {
     use std::fmt::Write as _;
     if !x.is_finite() {
-        line.push_str(if x.is_nan() { "nan" } else if x > 0.0 { "inf" } else { "-inf" });
+        line.push_str(if x.is_nan() {
+            "nan"
+        } else if x > 0.0 {
+            "inf"
+        } else {
+            "-inf"
+        });
         return;
     }
     let start = line.len();
@@ -158,8 +164,8 @@ pub fn run_scenario(
     let seed = cfg.sim.seed;
     let dt = cfg.sim.dt_s;
 
-    let mut network =
-        LeaderNetwork::new(&cfg.leaders, scenario.start, &mut seeded_stream(seed, Stream::LeaderInit)).map_err(leader_error)?;
+    let mut network = LeaderNetwork::new(&cfg.leaders, scenario.start, &mut seeded_stream(seed, Stream::LeaderInit))
+        .map_err(leader_error)?;
     network.check_time_step(dt).map_err(leader_error)?;
     let mut coverage = match mode {
         RunMode::Full => Some(
@@ -205,7 +211,8 @@ pub fn run_scenario(
         writeln!(w, "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside")
     })?;
 
-    let mut tally = Tally { max_strain: network.monitor().max_abs_strain(), min_clearance: f64::INFINITY, max_outside: 0 };
+    let mut tally =
+        Tally { max_strain: network.monitor().max_abs_strain(), min_clearance: f64::INFINITY, max_outside: 0 };
     tally.min_clearance = network.monitor().min_obstacle_distance_m();
 
     let wall = Instant::now();
@@ -239,15 +246,16 @@ pub fn run_scenario(
                     cfg.sim.abort_strain
                 ));
             } else if let Some((h, area)) =
-                monitor.mesh_signed_areas().iter().enumerate().find(|(_, a)| !(**a > 0.0)).map(|(h, a)| (h + 1, *a))
+                monitor.mesh_signed_areas().iter().enumerate().find(|(_, a)| a.is_nan() || **a <= 0.0).map(|(h, a)| (h + 1, *a))
             {
-                diverged = Some(format!("mesh {h} turned inside out (signed area {area:.3e}) at step {k} (t = {t:.3} s)"));
+                diverged =
+                    Some(format!("mesh {h} turned inside out (signed area {area:.3e}) at step {k} (t = {t:.3} s)"));
             }
             if diverged.is_none() {
                 if let Some(c) = coverage.as_mut() {
-                    let moved = c.advance(dt).and_then(|()| {
-                        if k % update_every == 0 { c.update(&network).map(|_| ()) } else { Ok(()) }
-                    });
+                    let moved = c
+                        .advance(dt)
+                        .and_then(|()| if k % update_every == 0 { c.update(&network).map(|_| ()) } else { Ok(()) });
                     if let Err(e) = moved {
                         diverged = Some(format!("follower step {k} (t = {t:.3} s): {e}"));
                     }
@@ -259,7 +267,16 @@ pub fn run_scenario(
                 break;
             }
             if k % record_every == 0 {
-                record(&mut rec, &scenario.world, k / record_every, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
+                record(
+                    &mut rec,
+                    &scenario.world,
+                    k / record_every,
+                    cfg.output.every_s,
+                    trajectory,
+                    &network,
+                    coverage.as_mut(),
+                    &mut tally,
+                )?;
             }
             let head = network.head_center();
             let slow = network.velocities().iter().all(|v| v.norm() < cfg.sim.goal_speed_mps);
@@ -285,8 +302,7 @@ pub fn run_scenario(
         if c.evaluate(&network).is_ok() {
             let uv: Vec<Vec2> = c.locations().iter().map(|l| l.p_virtual).collect();
             let cells = (0..c.len()).map(|i| c.cell_virtual(i).to_vec()).collect();
-            recording.final_virtual =
-                Some(VirtualSnapshot { t_s: steps as f64 * dt, followers_uv: uv, cells });
+            recording.final_virtual = Some(VirtualSnapshot { t_s: steps as f64 * dt, followers_uv: uv, cells });
         }
     }
 
@@ -460,7 +476,10 @@ fn write_figures(
         }
     }
     if replay && !recording.frames.is_empty() {
-        put("replay.html", herd_render::render_replay_html(recording, &ReplayOptions::default()).map_err(render)?.as_bytes())?;
+        put(
+            "replay.html",
+            herd_render::render_replay_html(recording, &ReplayOptions::default()).map_err(render)?.as_bytes(),
+        )?;
     }
     Ok(files)
 }

@@ -46,10 +46,16 @@ impl SimConfig {
         require_positive("abort_strain", self.abort_strain)?;
         require_positive("goal_speed_mps", self.goal_speed_mps)?;
         if self.dt_s > self.t_max_s {
-            return Err(InvalidKey::new("dt_s", format!("{} s is longer than t_max_s = {} s", self.dt_s, self.t_max_s)));
+            return Err(InvalidKey::new(
+                "dt_s",
+                format!("{} s is longer than t_max_s = {} s", self.dt_s, self.t_max_s),
+            ));
         }
         if self.t_max_s / self.dt_s > 1e9 {
-            return Err(InvalidKey::new("dt_s", format!("t_max_s / dt_s = {:.3e} steps is too many", self.t_max_s / self.dt_s)));
+            return Err(InvalidKey::new(
+                "dt_s",
+                format!("t_max_s / dt_s = {:.3e} steps is too many", self.t_max_s / self.dt_s),
+            ));
         }
         Ok(())
     }
@@ -197,7 +203,8 @@ impl Scenario {
     /// Fills every default in one place: the name from the file stem, obstacle rotations.
     pub fn resolve(&mut self, origin: &Path) {
         if self.name.is_empty() {
-            self.name = origin.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
+            self.name =
+                origin.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into());
         }
         self.world.resolve();
     }
@@ -217,7 +224,9 @@ impl Scenario {
         self.sim.validate().map_err(|e| e.within("sim"))?;
         self.output.validate().map_err(|e| e.within("output"))?;
         let dt = self.sim.dt_s;
-        for (key, period) in [("output.every_s", self.output.every_s), ("followers.update_period_s", self.followers.update_period_s)] {
+        for (key, period) in
+            [("output.every_s", self.output.every_s), ("followers.update_period_s", self.followers.update_period_s)]
+        {
             let ratio = period / dt;
             if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
                 return Err(InvalidKey::new(key, format!("{period} s must be a whole multiple of sim.dt_s = {dt} s")));
@@ -237,11 +246,7 @@ impl Scenario {
             }
             if let Some(c) = world.nearest(p) {
                 if c.inside || c.distance < clearance {
-                    let what = if c.inside {
-                        "is inside".to_owned()
-                    } else {
-                        format!("is {:.3} m from", c.distance)
-                    };
+                    let what = if c.inside { "is inside".to_owned() } else { format!("is {:.3} m from", c.distance) };
                     return Err(InvalidKey::new(
                         key,
                         format!(
