@@ -132,8 +132,8 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
     let mut rtfs = vec![];
     let mut walls = vec![];
     for i in 0..repeat.max(1) {
-        let report = run_scenario(&loaded, &dir, RunMode::Full, &mut ())
-            .with_context(|| format!("{}", scenario.display()))?;
+        let report =
+            run_scenario(&loaded, &dir, RunMode::Full, &mut ()).with_context(|| format!("{}", scenario.display()))?;
         let s = &report.summary;
         let rtf = s.sim_time_s / s.wall_time_s.max(1e-9);
         outln!(
@@ -224,13 +224,10 @@ fn main() -> ExitCode {
         Err(err) => {
             eprintln!("error: {err:#}");
             let invalid_input = err.chain().any(|e| {
-                e.downcast_ref::<ScenarioError>().is_some() || matches!(e.downcast_ref::<SimError>(), Some(SimError::Invalid(_)))
+                e.downcast_ref::<ScenarioError>().is_some()
+                    || matches!(e.downcast_ref::<SimError>(), Some(SimError::Invalid(_)))
             });
-            if invalid_input {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
+            if invalid_input { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }
 }
@@ -245,8 +242,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Plan { scenario, out } => {
             let loaded = load_scenario(&scenario)?;
             let dir = out.unwrap_or_else(|| loaded.default_run_dir());
-            let report = herd_sim::plan::run_plan(&loaded, &dir)
-                .with_context(|| format!("{}: planning with planner.kind = {:?}", scenario.display(), loaded.config.planner.kind))?;
+            let report = herd_sim::plan::run_plan(&loaded, &dir).with_context(|| {
+                format!("{}: planning with planner.kind = {:?}", scenario.display(), loaded.config.planner.kind)
+            })?;
             let path = report.planned.trajectory.path();
             outln!(
                 "planned {:.2} m ({} grid points, {} waypoints), {:.1} s at {} m/s",
@@ -262,7 +260,9 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Leaders { scenario, out } => simulate(scenario, out, RunMode::LeadersOnly, false, false),
-        Command::Run { scenario, out, no_figures, no_replay } => simulate(scenario, out, RunMode::Full, no_figures, no_replay),
+        Command::Run { scenario, out, no_figures, no_replay } => {
+            simulate(scenario, out, RunMode::Full, no_figures, no_replay)
+        }
         Command::Bench { scenario, repeat, t_max_s } => bench(scenario, repeat, t_max_s),
         Command::Batch(args) => batch(args),
     }
@@ -343,9 +343,11 @@ fn batch(args: BatchArgs) -> Result<()> {
             bar: std::io::stderr().is_terminal().then(|| {
                 let bar = ProgressBar::new(selected as u64);
                 bar.set_style(
-                    ProgressStyle::with_template("{spinner} [{bar:40}] {pos}/{len} runs, {msg}, {elapsed_precise} eta {eta}")
-                        .expect("valid template")
-                        .progress_chars("=> "),
+                    ProgressStyle::with_template(
+                        "{spinner} [{bar:40}] {pos}/{len} runs, {msg}, {elapsed_precise} eta {eta}",
+                    )
+                    .expect("valid template")
+                    .progress_chars("=> "),
                 );
                 bar
             }),
@@ -359,7 +361,13 @@ fn batch(args: BatchArgs) -> Result<()> {
         report?
     };
     let counts: Vec<String> = report.counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
-    outln!("{} runs: {} (ran {}, skipped {} already complete)", report.total, counts.join(", "), report.ran, report.skipped);
+    outln!(
+        "{} runs: {} (ran {}, skipped {} already complete)",
+        report.total,
+        counts.join(", "),
+        report.ran,
+        report.skipped
+    );
     for f in &report.files {
         outln!("wrote {}", f.display());
     }

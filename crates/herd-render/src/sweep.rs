@@ -12,7 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::RenderError;
-use crate::plot::{FONT, Figure, draw_legend, to_svg};
+use crate::plot::{FONT, Figure, draw_legend, to_png, to_svg};
 
 /// One swept key: its values in batch order.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,6 +34,9 @@ pub struct SweepPoint {
     pub values: Vec<Option<f64>>,
 }
 
+/// One line of a panel: the other keys' levels, and `(level, mean, min, max)` per point.
+type Series = (Vec<usize>, Vec<(usize, f64, f64, f64)>);
+
 /// The data of `sweep.svg`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepPlot {
@@ -52,16 +55,18 @@ impl SweepPlot {
     pub fn validate(&self) -> Result<(), RenderError> {
         let bad = |m: String| Err(RenderError::Draw(format!("sweep data: {m}")));
         if self.axes.is_empty() || self.metrics.is_empty() {
-            return bad(format!("needs at least one key and one metric, got {} and {}", self.axes.len(), self.metrics.len()));
+            return bad(format!(
+                "needs at least one key and one metric, got {} and {}",
+                self.axes.len(),
+                self.metrics.len()
+            ));
         }
         for a in &self.axes {
             if a.labels.is_empty() {
                 return bad(format!("key `{}` has no values", a.name));
             }
-            if let Some(n) = &a.numeric {
-                if n.len() != a.labels.len() || n.iter().any(|x| !x.is_finite()) {
-                    return bad(format!("key `{}`: numeric values must be finite, one per label", a.name));
-                }
+            if a.numeric.as_ref().is_some_and(|n| n.len() != a.labels.len() || n.iter().any(|x| !x.is_finite())) {
+                return bad(format!("key `{}`: numeric values must be finite, one per label", a.name));
             }
         }
         for (i, p) in self.points.iter().enumerate() {
@@ -83,7 +88,7 @@ impl SweepPlot {
 
     /// The series of panel (metric `m`, key `k`): for each combination of the other keys'
     /// levels (sorted), the points `(level of k, mean, min, max)` sorted by level.
-    fn series(&self, m: usize, k: usize) -> Vec<(Vec<usize>, Vec<(usize, f64, f64, f64)>)> {
+    fn series(&self, m: usize, k: usize) -> Vec<Series> {
         let mut groups: BTreeMap<Vec<usize>, BTreeMap<usize, Vec<f64>>> = BTreeMap::new();
         for p in &self.points {
             let Some(v) = p.values[m].filter(|v| v.is_finite()) else { continue };
@@ -117,14 +122,32 @@ struct SweepFigure<'a> {
     plot: &'a SweepPlot,
 }
 
-/// A y range that shows `lo..hi` with a margin (a single value gets a band around it).
+/// A range that shows `lo..hi` with a margin (a single value gets a band around it).
 fn padded(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0);
     }
     let span = hi - lo;
-    let pad = if span > 1e-12 * hi.abs().max(lo.abs()).max(1e-300) { 0.08 * span } else { 0.1 * hi.abs().max(1e-9) };
+    let scale = hi.abs().max(lo.abs());
+    let pad = if span > 1e-9 * scale && span > 0.0 {
+        0.08 * span
+    } else if scale > 0.0 {
+        0.1 * scale
+    } else {
+        1.0
+    };
     (lo - pad, hi + pad)
+}
+
+/// A tick label with as many decimals as a range of `span` needs (no `-0`).
+fn tick(x: f64, span: f64) -> String {
+    let decimals = if span > 0.0 { (1.0 - span.log10().floor()).clamp(0.0, 8.0) as usize } else { 3 };
+    let s = format!("{x:.decimals$}");
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        s.trim_start_matches('-').to_owned()
+    } else {
+        s
+    }
 }
 
 impl SweepFigure<'_> {
@@ -164,7 +187,8 @@ impl SweepFigure<'_> {
                 String::new()
             }
         };
-        let number = |y: &f64| format!("{y:.3}");
+        let y_tick = |y: &f64| tick(*y, y1 - y0);
+        let x_tick = |x: &f64| tick(*x, x1 - x0);
         let mut mesh = chart.configure_mesh();
         mesh.bold_line_style(BLACK.mix(0.10))
             .light_line_style(TRANSPARENT)
@@ -173,9 +197,9 @@ impl SweepFigure<'_> {
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .y_labels(5)
-            .y_label_formatter(&number);
+            .y_label_formatter(&y_tick);
         if axis.numeric.is_some() {
-            mesh.x_labels(6).x_label_formatter(&number);
+            mesh.x_labels(6).x_label_formatter(&x_tick);
         } else {
             mesh.x_labels(axis.labels.len()).x_label_formatter(&category);
         }
@@ -186,13 +210,15 @@ impl SweepFigure<'_> {
         // Spread the series a little along x so their bars do not hide each other.
         let spread = if axis.numeric.is_some() { 0.01 * (x1 - x0) } else { 0.08 };
         let centre = 0.5 * (series.len() as f64 - 1.0);
+        // The lines of a column are the same in every row: one legend, in the top row.
+        let legend = m == 0 && series.len() > 1 && series.len() <= MAX_LEGEND;
         for (s, (others, pts)) in series.iter().enumerate() {
             let colour = Palette99::pick(s).to_rgba();
             let dx = (s as f64 - centre) * spread;
             let line: Vec<(f64, f64)> = pts.iter().map(|&(l, mean, _, _)| (x_of(l) + dx, mean)).collect();
             let drawn =
                 chart.draw_series(LineSeries::new(line.clone(), colour.stroke_width(2))).map_err(RenderError::draw)?;
-            if series.len() > 1 && series.len() <= MAX_LEGEND {
+            if legend {
                 let label: Vec<String> = plot
                     .axes
                     .iter()
@@ -212,14 +238,12 @@ impl SweepFigure<'_> {
                 let x = x_of(l) + dx;
                 [vec![(x, lo), (x, hi)], vec![(x - cap, lo), (x + cap, lo)], vec![(x - cap, hi), (x + cap, hi)]]
             });
-            chart
-                .draw_series(bars.map(|b| PathElement::new(b, colour.stroke_width(1))))
-                .map_err(RenderError::draw)?;
+            chart.draw_series(bars.map(|b| PathElement::new(b, colour.stroke_width(1)))).map_err(RenderError::draw)?;
             chart
                 .draw_series(line.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
                 .map_err(RenderError::draw)?;
         }
-        if series.len() > 1 && series.len() <= MAX_LEGEND {
+        if legend {
             draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
@@ -250,13 +274,23 @@ pub fn render_sweep_svg(plot: &SweepPlot) -> Result<String, RenderError> {
     to_svg(&SweepFigure { plot })
 }
 
+/// The same figure as PNG bytes.
+pub fn render_sweep_png(plot: &SweepPlot) -> Result<Vec<u8>, RenderError> {
+    plot.validate()?;
+    to_png(&SweepFigure { plot })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn plot() -> SweepPlot {
         let axes = vec![
-            SweepAxis { name: "leaders.stiffness".into(), labels: vec!["100".into(), "200".into()], numeric: Some(vec![100.0, 200.0]) },
+            SweepAxis {
+                name: "leaders.stiffness".into(),
+                labels: vec!["100".into(), "200".into()],
+                numeric: Some(vec![100.0, 200.0]),
+            },
             SweepAxis { name: "followers.law".into(), labels: vec!["lloyd".into(), "tvd-c".into()], numeric: None },
         ];
         let mut points = vec![];
@@ -264,7 +298,10 @@ mod tests {
             for b in 0..2 {
                 for seed in 0..3 {
                     let v = (a * 2 + b) as f64 + 0.1 * seed as f64;
-                    points.push(SweepPoint { levels: vec![a, b], values: vec![Some(v), if seed == 0 { None } else { Some(f64::NAN) }] });
+                    points.push(SweepPoint {
+                        levels: vec![a, b],
+                        values: vec![Some(v), if seed == 0 { None } else { Some(f64::NAN) }],
+                    });
                 }
             }
         }
@@ -291,7 +328,19 @@ mod tests {
         let p = plot();
         let a = render_sweep_svg(&p).unwrap();
         assert_eq!(a, render_sweep_svg(&p).unwrap());
+        let png = render_sweep_png(&p).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png == render_sweep_png(&p).unwrap());
         assert!(a.contains("leaders.stiffness") && a.contains("tvd-c") && a.contains("m2"));
+    }
+
+    #[test]
+    fn ticks_and_ranges_fit_the_data() {
+        assert_eq!(tick(100.0, 300.0), "100");
+        assert_eq!(tick(0.0123, 0.01), "0.012");
+        assert_eq!(tick(-0.0001, 2.0), "0.0");
+        assert_eq!(padded(0.0, 0.0), (-1.0, 1.0));
+        let (a, b) = padded(5.0, 5.0);
+        assert!(a < 5.0 && b > 5.0);
     }
 
     #[test]

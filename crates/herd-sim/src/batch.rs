@@ -303,12 +303,16 @@ fn set_key(table: &mut toml::Table, key: &str, value: &Value) -> Result<(), Stri
     for part in &parts {
         let next = match (slot.take(), part) {
             (None, Part::Key(k)) => table.entry(k.to_string()).or_insert_with(|| Value::Table(Default::default())),
-            (Some(Value::Table(t)), Part::Key(k)) => t.entry(k.to_string()).or_insert_with(|| Value::Table(Default::default())),
+            (Some(Value::Table(t)), Part::Key(k)) => {
+                t.entry(k.to_string()).or_insert_with(|| Value::Table(Default::default()))
+            }
             (Some(Value::Array(a)), Part::Index(i)) => {
                 let len = a.len();
                 a.get_mut(*i).ok_or_else(|| format!("`{walked}` has {len} entries in the base scenario, no [{i}]"))?
             }
-            (_, Part::Index(i)) => return Err(format!("`{walked}` is not an array in the base scenario, cannot take [{i}]")),
+            (_, Part::Index(i)) => {
+                return Err(format!("`{walked}` is not an array in the base scenario, cannot take [{i}]"));
+            }
             (_, Part::Key(_)) => return Err(format!("`{walked}` is not a table in the base scenario")),
         };
         match part {
@@ -374,6 +378,9 @@ struct Override<'a> {
     what: String,
 }
 
+/// One variant of the base scenario before seeds: (case number, sweep levels, overrides).
+type Variant<'a> = (Option<usize>, Option<Vec<usize>>, Vec<Override<'a>>);
+
 /// Whether scenario error key `err` is about override key `key`.
 fn concerns(err: &str, key: &str) -> bool {
     let under = |a: &str, b: &str| a.strip_prefix(b).is_some_and(|r| r.starts_with(['.', '[']));
@@ -428,7 +435,8 @@ pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
         .map_err(|e| err("base", "base", format!("cannot read base scenario {}: {e}", base_path.display())))?;
     let base = parse_scenario(&base_text, &base_path)
         .map_err(|e| err("base", "base", format!("base scenario is invalid: {e}")))?;
-    let mut base_table: toml::Table = toml::from_str(&base.resolved_toml()).expect("a resolved scenario parses as TOML");
+    let mut base_table: toml::Table =
+        toml::from_str(&base.resolved_toml()).expect("a resolved scenario parses as TOML");
     base_table.insert("name".into(), Value::String("batch-run".into()));
     set_key(&mut base_table, "output.figures", &Value::Boolean(file.figures)).expect("output is a table");
     set_key(&mut base_table, "output.replay", &Value::Boolean(file.replay)).expect("output is a table");
@@ -498,7 +506,7 @@ pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
 
     // Expand: the product of the sweep lists (last key fastest), each once per seed; then
     // every case once per seed.
-    let mut variants: Vec<(Option<usize>, Option<Vec<usize>>, Vec<Override<'_>>)> = vec![];
+    let mut variants: Vec<Variant<'_>> = vec![];
     let combos: usize = sweep.iter().map(|s| s.values.len()).product();
     for n in 0..combos {
         let mut rest = n;
@@ -576,7 +584,11 @@ pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
                 return Err(err(
                     &doc_key,
                     overrides.first().map_or("base", |o| o.key),
-                    format!("run with {} is the same scenario as run {} (id {id}); drop one", describe(), other.index + 1),
+                    format!(
+                        "run with {} is the same scenario as run {} (id {id}); drop one",
+                        describe(),
+                        other.index + 1
+                    ),
                 ));
             }
             let resolved = toml::Table::try_from(&scenario.config).expect("a scenario serialises to a table");
@@ -632,19 +644,13 @@ pub fn run_dir(out_dir: &Path, id: &str) -> PathBuf {
 /// The finished state of a run folder: `summary.json` or a final `failure.json` that parse
 /// and carry `id`; `Missing` otherwise (including retryable `output` failures).
 pub fn read_outcome(dir: &Path, id: &str) -> RunOutcome {
-    if let Ok(bytes) = fs::read(dir.join("summary.json")) {
-        if let Ok(s) = serde_json::from_slice::<RunSummary>(&bytes) {
-            if s.name == id {
-                return RunOutcome::Done(s);
-            }
-        }
+    let summary = fs::read(dir.join("summary.json")).ok().and_then(|b| serde_json::from_slice::<RunSummary>(&b).ok());
+    if let Some(s) = summary.filter(|s| s.name == id) {
+        return RunOutcome::Done(s);
     }
-    if let Ok(bytes) = fs::read(dir.join("failure.json")) {
-        if let Ok(f) = serde_json::from_slice::<RunFailure>(&bytes) {
-            if f.id == id && f.kind != "output" {
-                return RunOutcome::Failed(f);
-            }
-        }
+    let failure = fs::read(dir.join("failure.json")).ok().and_then(|b| serde_json::from_slice::<RunFailure>(&b).ok());
+    if let Some(f) = failure.filter(|f| f.id == id && f.kind != "output") {
+        return RunOutcome::Failed(f);
     }
     RunOutcome::Missing
 }
@@ -670,10 +676,10 @@ fn execute(run: &BatchRun, dir: &Path) -> RunOutcome {
         let _ = ensure_dir(dir).and_then(|()| write_atomic(&dir.join("failure.json"), text.as_bytes()));
         RunOutcome::Failed(f)
     };
-    if dir.exists() {
-        if let Err(e) = fs::remove_dir_all(dir) {
-            return failed("output", format!("{}: cannot clear the incomplete run folder: {e}", dir.display()));
-        }
+    if dir.exists()
+        && let Err(e) = fs::remove_dir_all(dir)
+    {
+        return failed("output", format!("{}: cannot clear the incomplete run folder: {e}", dir.display()));
     }
     match run_scenario(&run.scenario, dir, RunMode::Full, &mut ()) {
         Ok(report) => RunOutcome::Done(report.summary),
@@ -692,8 +698,11 @@ pub fn run_batch(
 ) -> Result<BatchReport, BatchError> {
     ensure_dir(&out_dir.join("runs"))?;
     let selected: Vec<&BatchRun> = plan.selected(options.shard).collect();
-    let todo: Vec<&BatchRun> =
-        selected.iter().copied().filter(|r| read_outcome(&run_dir(out_dir, &r.id), &r.id) == RunOutcome::Missing).collect();
+    let todo: Vec<&BatchRun> = selected
+        .iter()
+        .copied()
+        .filter(|r| read_outcome(&run_dir(out_dir, &r.id), &r.id) == RunOutcome::Missing)
+        .collect();
     let skipped = selected.len() - todo.len();
     observer.start(todo.len(), skipped);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -725,7 +734,7 @@ pub fn run_batch(
 // ---------------------------------------------------------------------------------------
 // Assembling
 
-/// The metrics of a summary as `(name, JSON value)`, in `summary.json`'s order.
+/// The metrics of a summary as `(name, JSON value)`, sorted by name.
 fn metric_values(m: &SummaryMetrics) -> Vec<(String, serde_json::Value)> {
     match serde_json::to_value(m) {
         Ok(serde_json::Value::Object(map)) => map.into_iter().collect(),
@@ -777,7 +786,8 @@ fn batch_csv(plan: &BatchPlan, outcomes: &[RunOutcome]) -> String {
     };
     push_row(header);
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
-        let mut row = vec![run.id.clone(), run.seed.to_string(), run.case.map(|c| (c + 1).to_string()).unwrap_or_default()];
+        let mut row =
+            vec![run.id.clone(), run.seed.to_string(), run.case.map(|c| (c + 1).to_string()).unwrap_or_default()];
         row.extend(run.values.iter().map(|v| v.as_ref().map(value_label).unwrap_or_default()));
         row.push(outcome.status().into());
         match outcome {
@@ -839,7 +849,9 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
     let axes = if plan.sweep.is_empty() {
         // No swept key: one category per variant (the base, then each case).
         let mut labels = vec!["base".to_owned()];
-        labels.extend((1..=plan.runs.iter().filter_map(|r| r.case).max().map_or(0, |c| c + 1)).map(|c| format!("case {c}")));
+        labels.extend(
+            (1..=plan.runs.iter().filter_map(|r| r.case).max().map_or(0, |c| c + 1)).map(|c| format!("case {c}")),
+        );
         for (run, outcome) in plan.runs.iter().zip(outcomes) {
             if let RunOutcome::Done(s) = outcome {
                 points.push(SweepPoint { levels: vec![run.case.map_or(0, |c| c + 1)], values: values(s) });
@@ -904,7 +916,12 @@ pub fn merge_batch(plan: &BatchPlan, out_dir: &Path) -> Result<BatchReport, Batc
                 dir: format!("runs/{}", run.id),
                 seed: run.seed,
                 case: run.case.map(|c| c + 1),
-                values: plan.columns.iter().zip(&run.values).filter_map(|(k, v)| Some((k.as_str(), v.as_ref()?))).collect(),
+                values: plan
+                    .columns
+                    .iter()
+                    .zip(&run.values)
+                    .filter_map(|(k, v)| Some((k.as_str(), v.as_ref()?)))
+                    .collect(),
                 status: o.status(),
                 error: match o {
                     RunOutcome::Failed(f) => Some(&f.error),

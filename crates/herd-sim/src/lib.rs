@@ -15,8 +15,8 @@
 //! recorded data only. Nothing below this crate depends on it.
 #![warn(missing_docs)]
 
-mod docindex;
 pub mod batch;
+mod docindex;
 pub mod output;
 pub mod plan;
 pub mod run;
@@ -26,8 +26,10 @@ pub mod summary;
 pub use batch::{BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, merge_batch, run_batch};
 pub use output::OutputError;
 pub use run::{RunMode, RunObserver, RunReport, run_scenario};
+pub use scenario::{
+    LoadedScenario, Location, OutputConfig, Scenario, ScenarioError, SimConfig, load_scenario, parse_scenario,
+};
 pub use summary::{RunStatus, RunSummary, SummaryMetrics};
-pub use scenario::{LoadedScenario, Location, OutputConfig, Scenario, ScenarioError, SimConfig, load_scenario, parse_scenario};
 
 /// Why a command failed after its scenario loaded.
 #[derive(Debug, thiserror::Error)]

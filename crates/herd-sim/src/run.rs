@@ -218,11 +218,11 @@ pub fn run_scenario(
     let wall = Instant::now();
     let mut status = RunStatus::TimeLimit;
     let mut reason = format!("t_max_s = {} s reached", cfg.sim.t_max_s);
-    if let Some(c) = coverage.as_mut() {
-        if let Err(e) = c.update(&network) {
-            status = RunStatus::Diverged;
-            reason = format!("coverage update at t = 0 failed: {e}");
-        }
+    if let Some(c) = coverage.as_mut()
+        && let Err(e) = c.update(&network)
+    {
+        status = RunStatus::Diverged;
+        reason = format!("coverage update at t = 0 failed: {e}");
     }
     record(&mut rec, &scenario.world, 0, cfg.output.every_s, trajectory, &network, coverage.as_mut(), &mut tally)?;
 
@@ -245,20 +245,24 @@ pub fn run_scenario(
                     monitor.max_abs_strain(),
                     cfg.sim.abort_strain
                 ));
-            } else if let Some((h, area)) =
-                monitor.mesh_signed_areas().iter().enumerate().find(|(_, a)| a.is_nan() || **a <= 0.0).map(|(h, a)| (h + 1, *a))
+            } else if let Some((h, area)) = monitor
+                .mesh_signed_areas()
+                .iter()
+                .enumerate()
+                .find(|(_, a)| a.is_nan() || **a <= 0.0)
+                .map(|(h, a)| (h + 1, *a))
             {
                 diverged =
                     Some(format!("mesh {h} turned inside out (signed area {area:.3e}) at step {k} (t = {t:.3} s)"));
             }
-            if diverged.is_none() {
-                if let Some(c) = coverage.as_mut() {
-                    let moved = c
-                        .advance(dt)
-                        .and_then(|()| if k % update_every == 0 { c.update(&network).map(|_| ()) } else { Ok(()) });
-                    if let Err(e) = moved {
-                        diverged = Some(format!("follower step {k} (t = {t:.3} s): {e}"));
-                    }
+            if diverged.is_none()
+                && let Some(c) = coverage.as_mut()
+            {
+                let moved = c
+                    .advance(dt)
+                    .and_then(|()| if k % update_every == 0 { c.update(&network).map(|_| ()) } else { Ok(()) });
+                if let Err(e) = moved {
+                    diverged = Some(format!("follower step {k} (t = {t:.3} s): {e}"));
                 }
             }
             if let Some(why) = diverged {
@@ -298,12 +302,12 @@ pub fn run_scenario(
     observer.progress(steps as f64 * dt, cfg.sim.t_max_s, steps);
 
     // Final virtual-domain snapshot (Voronoi cells at the end) for virtual.svg.
-    if let (Some(recording), Some(c)) = (rec.recording.as_mut(), coverage.as_mut()) {
-        if c.evaluate(&network).is_ok() {
-            let uv: Vec<Vec2> = c.locations().iter().map(|l| l.p_virtual).collect();
-            let cells = (0..c.len()).map(|i| c.cell_virtual(i).to_vec()).collect();
-            recording.final_virtual = Some(VirtualSnapshot { t_s: steps as f64 * dt, followers_uv: uv, cells });
-        }
+    if let (Some(recording), Some(c)) = (rec.recording.as_mut(), coverage.as_mut())
+        && c.evaluate(&network).is_ok()
+    {
+        let uv: Vec<Vec2> = c.locations().iter().map(|l| l.p_virtual).collect();
+        let cells = (0..c.len()).map(|i| c.cell_virtual(i).to_vec()).collect();
+        recording.final_virtual = Some(VirtualSnapshot { t_s: steps as f64 * dt, followers_uv: uv, cells });
     }
 
     let metrics = summarise(&rec.rows, &tally, coverage.is_some());

@@ -244,17 +244,17 @@ impl Scenario {
                     ),
                 ));
             }
-            if let Some(c) = world.nearest(p) {
-                if c.inside || c.distance < clearance {
-                    let what = if c.inside { "is inside".to_owned() } else { format!("is {:.3} m from", c.distance) };
-                    return Err(InvalidKey::new(
-                        key,
-                        format!(
-                            "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {clearance} m",
-                            p.x, p.y, c.obstacle
-                        ),
-                    ));
-                }
+            if let Some(c) = world.nearest(p)
+                && (c.inside || c.distance < clearance)
+            {
+                let what = if c.inside { "is inside".to_owned() } else { format!("is {:.3} m from", c.distance) };
+                return Err(InvalidKey::new(
+                    key,
+                    format!(
+                        "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {clearance} m",
+                        p.x, p.y, c.obstacle
+                    ),
+                ));
             }
         }
         Ok((world, start, goal))
