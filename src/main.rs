@@ -222,7 +222,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err:#}");
+            eprintln!("error: {}", error_chain(&err));
             let invalid_input = err.chain().any(|e| {
                 e.downcast_ref::<ScenarioError>().is_some()
                     || matches!(e.downcast_ref::<SimError>(), Some(SimError::Invalid(_)))
@@ -230,6 +230,23 @@ fn main() -> ExitCode {
             if invalid_input { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }
+}
+
+/// The error and its causes, outermost first, joined by ": ". A cause whose text an outer
+/// message already contains (library errors often embed their source) is not repeated.
+fn error_chain(err: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in err.chain() {
+        let msg = cause.to_string();
+        if out.contains(&msg) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&msg);
+    }
+    out
 }
 
 fn run(cli: Cli) -> Result<()> {

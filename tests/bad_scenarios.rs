@@ -75,6 +75,20 @@ fn every_broken_file_is_rejected_with_its_key_and_exit_code_2() {
 }
 
 #[test]
+fn an_unwritable_output_folder_is_a_clear_error_said_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-folder");
+    std::fs::write(&file, "x").unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+    let out = herd(&["run", scenario.to_str().unwrap(), "-o", file.join("sub").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("not-a-folder/sub") && stderr.contains("writing output"), "{stderr}");
+    assert_eq!(stderr.matches("Not a directory").count(), 1, "cause repeated: {stderr}");
+    assert!(!stderr.contains("panicked"));
+}
+
+#[test]
 fn missing_file_is_a_clear_error() {
     let out = herd(&["check", "no/such/scenario.toml"]);
     assert_eq!(out.status.code(), Some(2));
@@ -98,6 +112,11 @@ fn unreachable_goal_fails_with_exit_1_and_leaves_no_files() {
         assert_eq!(out.status.code(), Some(1), "{kind}: {stderr}");
         assert!(stderr.contains("wall.toml") && stderr.contains(kind), "{kind}: {stderr}");
         assert!(stderr.contains("unreachable") || stderr.contains("local minimum"), "{kind}: {stderr}");
+        assert_eq!(
+            stderr.matches("goal unreachable").count().max(stderr.matches("local minimum").count()),
+            1,
+            "{kind}: cause repeated: {stderr}"
+        );
         assert!(!out_dir.join("path.csv").exists() && !out_dir.join("path.svg").exists());
     }
 }
