@@ -4,7 +4,7 @@
 //! `cargo run --release -p herd-leaders --example stability_limit [-- --dense-1000]`
 
 use herd_core::Vec2;
-use herd_leaders::{Ladder, LeadersConfig, LinearisedOperators, StabilityLimits, forces::ForceParams};
+use herd_leaders::{Ladder, LeadersConfig, LinearisedOperators, StabilityLimits};
 use nalgebra::DMatrix;
 use std::time::Instant;
 
@@ -34,7 +34,7 @@ fn main() {
     for count in [10usize, 100, 1000] {
         let cfg = LeadersConfig { count, ..Default::default() };
         let ladder = Ladder::new(count, cfg.spacing_m).expect("valid ladder");
-        let params = ForceParams::from_config(&cfg);
+        let params = cfg;
         let t = Instant::now();
         let s = StabilityLimits::compute(&ladder, &params);
         let elapsed = t.elapsed();

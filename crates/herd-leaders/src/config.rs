@@ -34,7 +34,7 @@ pub enum IntegratorKind {
 ///
 /// Every key is optional; a missing key takes the value of [`LeadersConfig::default`],
 /// which is MATH.md §7's table. Unknown keys are an error.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LeadersConfig {
     /// Number of leaders M (even, ≥ 4); M/2 rows, M/2 − 1 meshes. Default 10.

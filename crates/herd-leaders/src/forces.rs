@@ -8,58 +8,6 @@
 use crate::config::{DamperKind, LeadersConfig};
 use herd_core::{Vec2, World};
 
-/// Gains and constants shared by all leaders (every robot is programmed with them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ForceParams {
-    /// m, kg.
-    pub mass_kg: f64,
-    /// κ, N/m.
-    pub stiffness: f64,
-    /// c, N·s/m.
-    pub damping: f64,
-    /// Isotropic or axial dashpot.
-    pub damper: DamperKind,
-    /// k3, N·s/m.
-    pub friction: f64,
-    /// k_v, 1/s.
-    pub tracking_servo: f64,
-    /// k2, 1/s.
-    pub tracking_gain: f64,
-    /// k4, N/m.
-    pub orienting_gain: f64,
-    /// k1, N·m².
-    pub sensing_gain: f64,
-    /// δ, m.
-    pub safe_distance_m: f64,
-    /// R_s, m.
-    pub sensing_range_m: f64,
-    /// F_max, N.
-    pub max_sensing_force: f64,
-    /// M (the head's feedforward supplies the friction and inertia of all M leaders).
-    pub leader_count: usize,
-}
-
-impl ForceParams {
-    /// The parameters of a (validated) config.
-    pub fn from_config(cfg: &LeadersConfig) -> Self {
-        Self {
-            mass_kg: cfg.mass_kg,
-            stiffness: cfg.stiffness,
-            damping: cfg.damping,
-            damper: cfg.damper,
-            friction: cfg.friction,
-            tracking_servo: cfg.tracking_servo,
-            tracking_gain: cfg.tracking_gain,
-            orienting_gain: cfg.orienting_gain,
-            sensing_gain: cfg.sensing_gain,
-            safe_distance_m: cfg.safe_distance_m,
-            sensing_range_m: cfg.sensing_range_m,
-            max_sensing_force: cfg.max_sensing_force,
-            leader_count: cfg.count,
-        }
-    }
-}
-
 /// A neighbour's state as leader k sees it, with the rest length of the joining spring.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeighbourState {
@@ -105,7 +53,7 @@ pub struct LocalView<'a> {
     /// `Some` for leaders 1 and 2 only.
     pub head: Option<HeadReference>,
     /// Gains.
-    pub params: &'a ForceParams,
+    pub params: &'a LeadersConfig,
 }
 
 /// Spring force on k from the spring to l: `s_kl = −κ (‖x_k − x_l‖ − l_kl) (x_k − x_l)/‖x_k − x_l‖`.
@@ -137,7 +85,7 @@ pub fn damper_force(x_k: Vec2, v_k: Vec2, x_l: Vec2, v_l: Vec2, damping: f64, ki
 /// `F_max` for `d ≤ δ`, `min(k1 φ_s(d), F_max)` for `δ < d < R_s` with
 /// `φ_s(d) = (d − δ)^−2 − (R_s − δ)^−2`, and 0 for `d ≥ R_s` (or a NaN distance).
 #[inline]
-pub fn sensing_magnitude(distance_m: f64, params: &ForceParams) -> f64 {
+pub fn sensing_magnitude(distance_m: f64, params: &LeadersConfig) -> f64 {
     let (delta, range) = (params.safe_distance_m, params.sensing_range_m);
     // NaN falls into the "no force" branch.
     if distance_m.is_nan() || distance_m >= range {
@@ -164,7 +112,7 @@ pub struct Sensed {
 
 /// The leader's sensor: every obstacle within `R_s`, each with its own nearest point.
 /// Allocates nothing.
-pub fn sense_obstacles(position: Vec2, world: &World, params: &ForceParams) -> Sensed {
+pub fn sense_obstacles(position: Vec2, world: &World, params: &LeadersConfig) -> Sensed {
     let mut out = Sensed { force: Vec2::zeros(), min_distance_m: f64::INFINITY, contacts: 0 };
     world.for_each_within(position, params.sensing_range_m, |c| {
         out.force += sensing_magnitude(c.distance, params) * c.normal_outward;
@@ -177,10 +125,10 @@ pub fn sense_obstacles(position: Vec2, world: &World, params: &ForceParams) -> S
 /// Tracking force on a head leader (MATH.md §2.4): with `c_x = (x_k + x_partner)/2` and
 /// `v_ref = Γ̇ + k2 (Γ − c_x)`, `f = m k_v (v_ref − ẋ_k) + (M/2)(k3 Γ̇ + m Γ̈)`.
 #[inline]
-pub fn tracking_force(x_k: Vec2, v_k: Vec2, x_partner: Vec2, head: &HeadReference, p: &ForceParams) -> Vec2 {
+pub fn tracking_force(x_k: Vec2, v_k: Vec2, x_partner: Vec2, head: &HeadReference, p: &LeadersConfig) -> Vec2 {
     let c_x = 0.5 * (x_k + x_partner);
     let v_ref = head.velocity + p.tracking_gain * (head.position - c_x);
-    let half_m = 0.5 * p.leader_count as f64;
+    let half_m = 0.5 * p.count as f64;
     p.mass_kg * p.tracking_servo * (v_ref - v_k) + half_m * (p.friction * head.velocity + p.mass_kg * head.acceleration)
 }
 
@@ -230,8 +178,8 @@ pub fn leader_force(view: &LocalView<'_>) -> Vec2 {
 mod tests {
     use super::*;
 
-    fn params() -> ForceParams {
-        ForceParams::from_config(&LeadersConfig::default())
+    fn params() -> LeadersConfig {
+        LeadersConfig::default()
     }
 
     #[test]

@@ -32,7 +32,7 @@ pub mod topology;
 
 pub use config::{DamperKind, IntegratorKind, LeadersConfig};
 pub use error::LeaderError;
-pub use forces::{ForceParams, HeadReference, LocalView, NeighbourState, leader_force};
+pub use forces::{HeadReference, LocalView, NeighbourState, leader_force};
 pub use monitor::{EXACT_CONVEXITY_STRAIN, LEMMA_STRAIN_BOUND, NetworkMonitor};
 pub use network::LeaderNetwork;
 pub use stability::{LinearisedOperators, StabilityLimits};

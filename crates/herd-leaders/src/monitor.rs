@@ -1,7 +1,8 @@
 //! Cheap per-step health checks of the ladder: strains against the Lemma's bound, mesh
 //! convexity and area, obstacle clearance, head centre, non-finite state.
 
-use crate::forces::{ForceParams, sense_obstacles};
+use crate::config::LeadersConfig;
+use crate::forces::sense_obstacles;
 use crate::topology::Ladder;
 use herd_core::geom::{min_corner_cross, signed_area};
 use herd_core::{Vec2, World};
@@ -64,7 +65,7 @@ impl NetworkMonitor {
     }
 
     /// Recomputes every monitor for the state `x, v`. Allocates nothing.
-    pub(crate) fn update(&mut self, ladder: &Ladder, x: &[Vec2], v: &[Vec2], world: Option<&World>, p: &ForceParams) {
+    pub(crate) fn update(&mut self, ladder: &Ladder, x: &[Vec2], v: &[Vec2], world: Option<&World>, p: &LeadersConfig) {
         self.non_finite = None;
         for k in 0..x.len() {
             if !(x[k].x.is_finite() && x[k].y.is_finite()) {

@@ -2,7 +2,7 @@
 
 use crate::config::{IntegratorKind, LeadersConfig};
 use crate::error::LeaderError;
-use crate::forces::{ForceParams, HeadReference, LocalView, NeighbourState, leader_force, sense_obstacles};
+use crate::forces::{HeadReference, LocalView, NeighbourState, leader_force, sense_obstacles};
 use crate::monitor::NetworkMonitor;
 use crate::stability::StabilityLimits;
 use crate::topology::Ladder;
@@ -44,7 +44,6 @@ impl Workspace {
 #[derive(Clone, Debug)]
 pub struct LeaderNetwork {
     config: LeadersConfig,
-    params: ForceParams,
     ladder: Ladder,
     limits: StabilityLimits,
     x: Vec<Vec2>,
@@ -88,9 +87,8 @@ impl LeaderNetwork {
             }
         }
         let ladder = Ladder::new(cfg.count, cfg.spacing_m)?;
-        let params = ForceParams::from_config(cfg);
         let mut monitor = NetworkMonitor::new(&ladder);
-        monitor.update(&ladder, positions, velocities, None, &params);
+        monitor.update(&ladder, positions, velocities, None, cfg);
         if let Some((leader, what)) = monitor.non_finite() {
             return Err(LeaderError::NonFiniteState { leader, what, steps: 0 });
         }
@@ -106,28 +104,14 @@ impl LeaderNetwork {
                 });
             }
         }
-        let limits = StabilityLimits::compute(&ladder, &params);
+        let limits = StabilityLimits::compute(&ladder, cfg);
         let work = Workspace::new(cfg.count, ladder.max_degree(), cfg.integrator);
-        Ok(Self {
-            config: cfg.clone(),
-            params,
-            ladder,
-            limits,
-            x: positions.to_vec(),
-            v: velocities.to_vec(),
-            work,
-            monitor,
-        })
+        Ok(Self { config: *cfg, ladder, limits, x: positions.to_vec(), v: velocities.to_vec(), work, monitor })
     }
 
     /// The configuration this network was built from.
     pub fn config(&self) -> &LeadersConfig {
         &self.config
-    }
-
-    /// The gains every leader uses.
-    pub fn params(&self) -> &ForceParams {
-        &self.params
     }
 
     /// The topology.
@@ -197,7 +181,7 @@ impl LeaderNetwork {
 
     /// Spring potential `Σ_edges (κ/2)(‖x_k − x_l‖ − l_kl)²`, joules.
     pub fn spring_energy_j(&self) -> f64 {
-        let k = self.params.stiffness;
+        let k = self.config.stiffness;
         self.ladder
             .edges()
             .iter()
@@ -210,7 +194,7 @@ impl LeaderNetwork {
 
     /// Kinetic energy `Σ (m/2)‖ẋ_k‖²`, joules.
     pub fn kinetic_energy_j(&self) -> f64 {
-        0.5 * self.params.mass_kg * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
+        0.5 * self.config.mass_kg * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
     }
 
     /// Total mechanical energy (spring + kinetic), joules, in physical units. The paper's
@@ -222,7 +206,7 @@ impl LeaderNetwork {
 
     /// The paper's V (Proposition 1), `energy_j() / m`, in m²/s².
     pub fn paper_lyapunov_v(&self) -> f64 {
-        self.energy_j() / self.params.mass_kg
+        self.energy_j() / self.config.mass_kg
     }
 
     /// The force on every leader at the current state (what [`Self::step`] uses first),
@@ -231,7 +215,7 @@ impl LeaderNetwork {
         let head = head_reference(reference, 0.0);
         evaluate_forces(
             &self.ladder,
-            &self.params,
+            &self.config,
             &self.x,
             &self.v,
             &head,
@@ -260,7 +244,7 @@ impl LeaderNetwork {
             IntegratorKind::Rk4 => self.rk4(reference, world, dt_s),
         }
         self.monitor.count_step();
-        self.monitor.update(&self.ladder, &self.x, &self.v, Some(world), &self.params);
+        self.monitor.update(&self.ladder, &self.x, &self.v, Some(world), &self.config);
         if let Some((leader, what)) = self.monitor.non_finite() {
             return Err(LeaderError::NonFiniteState { leader, what, steps: self.monitor.steps() });
         }
@@ -269,7 +253,7 @@ impl LeaderNetwork {
 
     fn semi_implicit_euler(&mut self, reference: &ReferenceSample, world: &World, h: f64) {
         self.compute_forces(reference, world);
-        let inv_m = 1.0 / self.params.mass_kg;
+        let inv_m = 1.0 / self.config.mass_kg;
         for ((x, v), f) in self.x.iter_mut().zip(self.v.iter_mut()).zip(&self.work.force) {
             *v += h * inv_m * f;
             *x += h * *v;
@@ -279,7 +263,7 @@ impl LeaderNetwork {
     /// Classical RK4; within the step the reference is extrapolated to second order from the
     /// sample (`Γ + cΓ̇ + c²Γ̈/2`, `Γ̇ + cΓ̈`, Γ̈ and τ held).
     fn rk4(&mut self, reference: &ReferenceSample, world: &World, h: f64) {
-        let inv_m = 1.0 / self.params.mass_kg;
+        let inv_m = 1.0 / self.config.mass_kg;
         let w = &mut self.work;
         w.x0.copy_from_slice(&self.x);
         w.v0.copy_from_slice(&self.v);
@@ -290,7 +274,7 @@ impl LeaderNetwork {
         const STAGES: [(f64, f64, f64); 4] = [(0.0, 1.0, 0.5), (0.5, 2.0, 0.5), (0.5, 2.0, 1.0), (1.0, 1.0, 0.0)];
         for (offset, weight, next) in STAGES {
             let head = head_reference(reference, offset * h);
-            evaluate_forces(&self.ladder, &self.params, &w.xs, &w.vs, &head, world, &mut w.neighbours, &mut w.force);
+            evaluate_forces(&self.ladder, &self.config, &w.xs, &w.vs, &head, world, &mut w.neighbours, &mut w.force);
             for k in 0..w.xs.len() {
                 let a = inv_m * w.force[k];
                 w.sum_x[k] += weight * w.vs[k];
@@ -334,7 +318,7 @@ fn head_reference(r: &ReferenceSample, offset_s: f64) -> HeadReference {
 /// leaders 1 and 2.
 fn evaluate_forces(
     ladder: &Ladder,
-    params: &ForceParams,
+    params: &LeadersConfig,
     x: &[Vec2],
     v: &[Vec2],
     head: &HeadReference,

@@ -44,8 +44,8 @@
 //! radius [`RK4_HALF_DISK_RADIUS`] = 2.6 (its smallest left-half-plane boundary radius is
 //! 2.6156, at 122.7°), so `h ≤ 2.6 / max(√λ_K, λ_C)` is sufficient.
 
+use crate::config::LeadersConfig;
 use crate::config::{DamperKind, IntegratorKind};
-use crate::forces::ForceParams;
 use crate::topology::Ladder;
 use herd_core::Vec2;
 use herd_core::domain::ladder_rest_positions;
@@ -61,13 +61,13 @@ pub struct LinearisedOperators {
     /// (a, b, unit edge direction n at rest).
     edges: Vec<(usize, usize, Vec2)>,
     tangent: Vec2,
-    p: ForceParams,
+    p: LeadersConfig,
     m: usize,
 }
 
 impl LinearisedOperators {
     /// K and C of `ladder` at rest, heading +x (the spectra do not depend on the heading).
-    pub fn at_rest(ladder: &Ladder, params: &ForceParams) -> Self {
+    pub fn at_rest(ladder: &Ladder, params: &LeadersConfig) -> Self {
         let x = ladder_rest_positions(ladder.leader_count(), Vec2::zeros(), 0.0, ladder.spacing_m());
         let edges = ladder
             .edges()
@@ -149,7 +149,7 @@ pub struct StabilityLimits {
 
 impl StabilityLimits {
     /// Computes the limits for `ladder` with `params` (see the module docs).
-    pub fn compute(ladder: &Ladder, params: &ForceParams) -> Self {
+    pub fn compute(ladder: &Ladder, params: &LeadersConfig) -> Self {
         let ops = LinearisedOperators::at_rest(ladder, params);
         let mut work = Lanczos::new(ops.leader_count());
         let lambda_k = work.lambda_max(&ops, 1.0, 0.0);
@@ -345,7 +345,7 @@ mod tests {
     fn default_limits_match_math_section_7() {
         let cfg = LeadersConfig::default();
         let ladder = Ladder::new(cfg.count, cfg.spacing_m).unwrap();
-        let s = StabilityLimits::compute(&ladder, &ForceParams::from_config(&cfg));
+        let s = StabilityLimits::compute(&ladder, &cfg);
         // ω_max = 33.3 rad/s and dt_max = 0.039 s (MATH.md §7). MATH's damping rate 34.4 1/s
         // adds the maxima c λ_L + k3 + k_v, an upper bound on λ_max(C) = 29.7 1/s.
         assert!((s.lambda_stiffness.sqrt() - 33.3).abs() < 0.1, "{s:?}");

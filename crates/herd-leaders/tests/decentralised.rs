@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use herd_core::Vec2;
-use herd_leaders::forces::{ForceParams, HeadReference, LocalView, NeighbourState, leader_force};
+use herd_leaders::forces::{HeadReference, LocalView, NeighbourState, leader_force};
 use herd_leaders::{LeaderNetwork, LeadersConfig};
 
 fn moving_reference() -> herd_core::ReferenceSample {
@@ -67,7 +67,7 @@ fn decentralised_reference_reaches_only_the_head() {
 
 #[test]
 fn leader_force_uses_the_partner_only_through_the_neighbour_list() {
-    let p = ForceParams::from_config(&LeadersConfig::default());
+    let p = LeadersConfig::default();
     let head = HeadReference {
         partner: 1,
         position: v(0.0, 0.0),
@@ -132,9 +132,9 @@ fn decentralised_force_matches_network_evaluation() {
             position: net.positions()[k],
             velocity: net.velocities()[k],
             neighbours: &neighbours,
-            sensing_force: herd_leaders::forces::sense_obstacles(net.positions()[k], &world, net.params()).force,
+            sensing_force: herd_leaders::forces::sense_obstacles(net.positions()[k], &world, net.config()).force,
             head,
-            params: net.params(),
+            params: net.config(),
         };
         assert_eq!(leader_force(&view), f[k]);
     }

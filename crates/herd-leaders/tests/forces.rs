@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
-use herd_leaders::forces::{ForceParams, sense_obstacles, spring_force};
+use herd_leaders::forces::{sense_obstacles, spring_force};
 use herd_leaders::{DamperKind, LeaderNetwork, LeadersConfig, LinearisedOperators};
 use rand::Rng;
 
@@ -43,7 +43,7 @@ fn internal_spring_and_damper_forces_sum_to_zero() {
         assert!(total.norm() < 1e-12 * scale, "{damper:?}: Σ f = {total}");
         // And the total torque about the origin vanishes too (central pair forces), for
         // the springs alone (isotropic dampers are not central).
-        let cfg0 = LeadersConfig { damping: 0.0, ..cfg.clone() };
+        let cfg0 = LeadersConfig { damping: 0.0, ..cfg };
         let mut net0 = LeaderNetwork::from_state(&cfg0, net.positions(), net.velocities()).unwrap();
         let f0 = net0.compute_forces(&still_reference(v(0.0, 0.0), v(1.0, 0.0)), &empty_world()).to_vec();
         let torque: f64 = net0.positions().iter().zip(&f0).map(|(x, f)| x.x * f.y - x.y * f.x).sum();
@@ -53,7 +53,7 @@ fn internal_spring_and_damper_forces_sum_to_zero() {
 
 #[test]
 fn sensing_force_is_continuous_at_range_and_points_away() {
-    let p = ForceParams::from_config(&LeadersConfig::default());
+    let p = LeadersConfig::default();
     let world = gate_world(0.0, 3.0); // disks at (0, ±3), r = 0.6
     let mut prev: Option<Vec2> = None;
     // Walk from the surface (d = 0) of the upper disk out to d = 1.5 m, below it.
@@ -130,7 +130,7 @@ fn linearised_operators_are_the_force_jacobians() {
         let mut rng = seeded_stream(1, Stream::Misc);
         let start = herd_core::Pose2 { position: v(0.0, 0.0), heading_rad: 0.0 };
         let base = LeaderNetwork::new(&cfg, start, &mut rng).unwrap();
-        let ops = LinearisedOperators::at_rest(base.ladder(), base.params());
+        let ops = LinearisedOperators::at_rest(base.ladder(), base.config());
         let reference = still_reference(v(0.0, 0.0), v(1.0, 0.0));
         let world = empty_world();
         let m = cfg.count;

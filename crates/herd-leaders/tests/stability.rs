@@ -57,7 +57,7 @@ fn stability_limit_is_below_and_close_to_the_exact_spectral_limit() {
     {
         let cfg = LeadersConfig { count, damper, stiffness, ..Default::default() };
         let net = network_on(&cfg, &straight(10.0));
-        let ops = LinearisedOperators::at_rest(net.ladder(), net.params());
+        let ops = LinearisedOperators::at_rest(net.ladder(), net.config());
         let (k, c) = dense(&ops);
         // λ_max from power iteration agrees with the dense symmetric eigen-solver to 1e-9.
         let lk = k.clone().symmetric_eigenvalues().max();
