@@ -178,8 +178,12 @@ fn every_coverage_law_drives_the_coverage_error_down_on_the_paper_scenario() {
         if law == "block-jacobi" {
             // The paper's displayed per-agent form ignores the neighbour blocks of ∂C/∂p; from a
             // random start it overshoots and lets some followers leave the moving domain for a
-            // while (they are counted and brought back). Measured: 9 of 20 at worst.
-            assert!(outside <= 20, "{law}: {s}");
+            // while (they are counted and brought back). Measured: 9 of 20 at worst, none at
+            // the end.
+            assert!(outside < 20, "{law}: every follower left the domain: {s}");
+            let (_, rows) = csv(&out.join("metrics.csv"));
+            let last = rows.last().expect("recorded rows");
+            assert_eq!(last[5], "0", "{law}: followers still outside at the end: {last:?}");
         } else {
             assert_eq!(outside, 0, "{law}: followers left the domain: {s}");
         }
