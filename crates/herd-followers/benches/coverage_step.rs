@@ -3,7 +3,13 @@
 //!
 //! Domain: a rotated rest ladder of 12 leaders (5 meshes) with spacing ℓ = W = 2s, so that
 //! Q̃ = [0, 10s] × [0, 2s] with s = √(N/20): the Python baseline's rectangle, one follower per
-//! unit area. Followers are uniform random in Q̃, mapped to the world.
+//! unit area. Followers start uniform random in Q̃, mapped to the world.
+//!
+//! Each measured step is what a run does per coverage period: `update` at the current leader
+//! state, then the followers advance by their commands for `update_period_s` and the ladder
+//! turns rigidly by ω·dt (ω = 0.1 rad/s, so ∂T/∂t is not zero). The triangulation is therefore
+//! repaired from the previous step's, as in a run, not rebuilt; the rebuild and repair counts are
+//! printed at the end of each group.
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use herd_core::domain::ladder_rest_positions;
 use herd_core::rng::{Stream, seeded_stream};
@@ -14,11 +20,15 @@ use spade::{DelaunayTriangulation, Point2, Triangulation};
 use std::hint::black_box;
 use std::time::Duration;
 
+const OMEGA_RAD_S: f64 = 0.1;
+const DT_S: f64 = 0.005;
+
 struct Setup {
     positions: Vec<Vec2>,
     velocities: Vec<Vec2>,
     meshes: Vec<Mesh>,
     spacing: f64,
+    centre: Vec2,
 }
 
 impl Setup {
@@ -27,9 +37,26 @@ impl Setup {
         let spacing = 2.0 * s;
         let positions = ladder_rest_positions(12, Vec2::new(3.0, -2.0), 0.3, spacing);
         // A slow rigid rotation so that ∂T/∂t is not trivially zero.
-        let c = Vec2::new(3.0, -2.0);
-        let velocities = positions.iter().map(|p| Vec2::new(-(p.y - c.y), p.x - c.x) * 0.1).collect();
-        Self { positions, velocities, meshes: ladder_meshes(12), spacing }
+        let centre = Vec2::new(3.0, -2.0);
+        let mut me = Self { positions, velocities: Vec::new(), meshes: ladder_meshes(12), spacing, centre };
+        me.set_velocities();
+        me
+    }
+    fn set_velocities(&mut self) {
+        let c = self.centre;
+        self.velocities = self.positions.iter().map(|p| Vec2::new(-(p.y - c.y), p.x - c.x) * OMEGA_RAD_S).collect();
+    }
+    /// The rigid rotation by ω·dt about the centre.
+    fn turn(&mut self, dt_s: f64) {
+        let (s, c) = (OMEGA_RAD_S * dt_s).sin_cos();
+        for p in &mut self.positions {
+            let d = *p - self.centre;
+            *p = self.centre + Vec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
+        }
+        let o = self.centre;
+        for (v, p) in self.velocities.iter_mut().zip(&self.positions) {
+            *v = Vec2::new(-(p.y - o.y), p.x - o.x) * OMEGA_RAD_S;
+        }
     }
     fn view(&self) -> DomainView<'_> {
         DomainView {
@@ -52,7 +79,8 @@ fn coverage(n: usize, law: LawKind, gaussian: bool, setup: &Setup) -> Coverage {
     } else {
         DensityConfig::default()
     };
-    let cfg = FollowersConfig { count: n, law, density, ..FollowersConfig::default() };
+    // No speed limit: the far end of a 200 m ladder turning at 0.1 rad/s moves at 20 m/s.
+    let cfg = FollowersConfig { count: n, law, density, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() };
     let mut rng = seeded_stream(0, Stream::FollowerInit);
     Coverage::new(&cfg, &setup.view(), &mut rng).expect("valid bench setup")
 }
@@ -81,7 +109,6 @@ fn bench(c: &mut Criterion) {
         Err(_) => vec![20, 100, 1_000, 10_000, 100_000],
     };
     for &n in &sizes {
-        let setup = Setup::new(n);
         let mut group = c.benchmark_group(format!("n{n}"));
         configure(&mut group, n);
         let pts = virtual_points(n);
@@ -92,23 +119,28 @@ fn bench(c: &mut Criterion) {
                 BatchSize::LargeInput,
             )
         });
-        let mut cov = coverage(n, LawKind::TvdD1, false, &setup);
-        group.bench_function(BenchmarkId::new("step_tvd_d1_uniform", n), |b| {
-            b.iter(|| black_box(cov.update(&setup.view()).map(|r| r.metrics.e_c)))
-        });
-        if n == 1_000 || n == 10_000 {
-            let mut cov = coverage(n, LawKind::TvdC, false, &setup);
-            group.bench_function(BenchmarkId::new("step_tvd_c_uniform", n), |b| {
-                b.iter(|| black_box(cov.update(&setup.view()).map(|r| r.metrics.e_c)))
+        let steps: [(&str, LawKind, bool, bool); 4] = [
+            ("step_tvd_d1_uniform", LawKind::TvdD1, false, true),
+            ("step_tvd_c_uniform", LawKind::TvdC, false, n == 1_000 || n == 10_000),
+            ("step_tvd_d1_gaussian", LawKind::TvdD1, true, n == 1_000 || n == 10_000),
+            ("step_lloyd_uniform", LawKind::Lloyd, false, n == 1_000 || n == 10_000),
+        ];
+        for (name, law, gaussian, run) in steps {
+            if !run {
+                continue;
+            }
+            let mut setup = Setup::new(n);
+            let mut cov = coverage(n, law, gaussian, &setup);
+            group.bench_function(BenchmarkId::new(name, n), |b| {
+                b.iter(|| {
+                    let e_c = cov.update(&setup.view()).map(|r| r.metrics.e_c);
+                    cov.advance(DT_S).expect("finite step");
+                    setup.turn(DT_S);
+                    black_box(e_c)
+                })
             });
-            let mut cov = coverage(n, LawKind::TvdD1, true, &setup);
-            group.bench_function(BenchmarkId::new("step_tvd_d1_gaussian", n), |b| {
-                b.iter(|| black_box(cov.update(&setup.view()).map(|r| r.metrics.e_c)))
-            });
-            let mut cov = coverage(n, LawKind::Lloyd, false, &setup);
-            group.bench_function(BenchmarkId::new("step_lloyd_uniform", n), |b| {
-                b.iter(|| black_box(cov.update(&setup.view()).map(|r| r.metrics.e_c)))
-            });
+            let (rebuilds, repairs) = cov.cells().triangulation_counts();
+            eprintln!("{name} N={n}: triangulation rebuilds {rebuilds}, repairs {repairs}");
         }
         group.finish();
     }

@@ -5,13 +5,16 @@ use crate::density::Density;
 use crate::error::FollowerError;
 use crate::laws::{LawOutcome, LawSolver};
 use crate::location::DomainMaps;
-use crate::voronoi::VoronoiCells;
+use crate::voronoi::{PARALLEL_MIN_GENERATORS, VoronoiCells};
 use herd_core::{LeaderDomain, Vec2};
 use rand::Rng;
+use rayon::prelude::*;
 
 /// Generators are clipped this fraction of ℓ inside the open rectangle.
 pub const CLIP_MARGIN_FRACTION: f64 = 1e-9;
 const NO_MESH: u32 = u32::MAX;
+/// Followers per rayon task of the per-follower loops (from [`PARALLEL_MIN_GENERATORS`] on).
+const PAR_LEN: usize = 1024;
 
 /// One follower as the recorder sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -231,26 +234,50 @@ impl Coverage {
         let rect = self.maps.rect();
         self.cells.compute(&self.generators, rect, &self.density, self.law != LawKind::Lloyd)?;
         let law = self.solver.apply(self.law, self.gain, &self.cells, &mut self.v_virtual);
-        let mut saturated = 0;
-        for i in 0..self.positions.len() {
-            let loc = self.locations[i];
-            let p_v = self.p_virtual[i];
+        let (gain, max_speed, maps) = (self.gain, self.max_speed_mps, &self.maps);
+        let generators = self.cells.generators();
+        type Row<'a> = (((((&'a mut Vec2, &'a FollowerLocation), &'a Vec2), &'a Vec2), &'a Vec2), &'a Vec2);
+        let map_back = |(((((v, loc), p_v), v_v), g), off): Row<'_>| {
             // Clipped or separated generators: pull the follower to its generator.
-            let v_v = self.v_virtual[i] + (self.cells.generators()[i] - p_v) * self.gain;
-            let map = self.maps.map(loc.map_mesh - 1).expect("locate_into returns valid meshes");
-            let mut v = map.world_velocity(p_v, v_v) - self.offsets[i] * self.gain;
-            if let Some(vmax) = self.max_speed_mps {
-                let s = v.norm();
+            let v_v = v_v + (g - p_v) * gain;
+            let map = maps.map(loc.map_mesh - 1).expect("locate_into returns valid meshes");
+            let mut w = map.world_velocity(*p_v, v_v) - off * gain;
+            let mut saturated = 0;
+            if let Some(vmax) = max_speed {
+                let s = w.norm();
                 if s > vmax {
-                    v *= vmax / s;
-                    saturated += 1;
+                    w *= vmax / s;
+                    saturated = 1;
                 }
             }
-            if !(v.x.is_finite() && v.y.is_finite()) {
-                v = Vec2::zeros();
+            if !(w.x.is_finite() && w.y.is_finite()) {
+                w = Vec2::zeros();
             }
-            self.velocities[i] = v;
-        }
+            *v = w;
+            saturated
+        };
+        let saturated: usize = if self.positions.len() >= PARALLEL_MIN_GENERATORS {
+            self.velocities
+                .par_iter_mut()
+                .zip(&self.locations)
+                .zip(&self.p_virtual)
+                .zip(&self.v_virtual)
+                .zip(generators)
+                .zip(&self.offsets)
+                .with_min_len(PAR_LEN)
+                .map(map_back)
+                .sum()
+        } else {
+            self.velocities
+                .iter_mut()
+                .zip(&self.locations)
+                .zip(&self.p_virtual)
+                .zip(&self.v_virtual)
+                .zip(generators)
+                .zip(&self.offsets)
+                .map(map_back)
+                .sum()
+        };
         self.report = StepReport { metrics: self.metrics(outside), law, saturated };
         Ok(&self.report)
     }
@@ -313,28 +340,51 @@ impl Coverage {
     fn locate_into(&mut self, state: &mut [u32]) -> usize {
         let rect = self.maps.rect();
         let margin = CLIP_MARGIN_FRACTION * self.maps.spacing();
-        self.locations.clear();
-        self.p_virtual.clear();
-        self.offsets.clear();
-        self.generators.clear();
-        let mut outside = 0;
-        for (p, s) in self.positions.iter().zip(state.iter_mut()) {
+        let n = self.positions.len();
+        let blank = FollowerLocation { mesh: 0, map_mesh: 1, p_virtual: Vec2::zeros() };
+        self.locations.resize(n, blank);
+        self.p_virtual.resize(n, Vec2::zeros());
+        self.offsets.resize(n, Vec2::zeros());
+        self.generators.resize(n, Vec2::zeros());
+        let maps = &self.maps;
+        type Row<'a> =
+            (((((&'a Vec2, &'a mut u32), &'a mut FollowerLocation), &'a mut Vec2), &'a mut Vec2), &'a mut Vec2);
+        let locate = |(((((p, s), out), p_v), off), g): Row<'_>| {
             let prev = (*s != NO_MESH).then_some(*s as usize);
-            let loc = self.maps.locate(*p, prev);
+            let loc = maps.locate(*p, prev);
             *s = loc.mesh as u32;
-            if !loc.inside {
-                outside += 1;
-            }
-            self.locations.push(FollowerLocation {
+            *out = FollowerLocation {
                 mesh: if loc.inside { loc.mesh + 1 } else { 0 },
                 map_mesh: loc.mesh + 1,
                 p_virtual: loc.p_virtual,
-            });
-            self.p_virtual.push(loc.p_virtual);
-            self.offsets.push(loc.world_offset);
-            self.generators.push(rect.clip_open(loc.p_virtual, margin));
+            };
+            *p_v = loc.p_virtual;
+            *off = loc.world_offset;
+            *g = rect.clip_open(loc.p_virtual, margin);
+            usize::from(!loc.inside)
+        };
+        if n >= PARALLEL_MIN_GENERATORS {
+            self.positions
+                .par_iter()
+                .zip(state.par_iter_mut())
+                .zip(self.locations.par_iter_mut())
+                .zip(self.p_virtual.par_iter_mut())
+                .zip(self.offsets.par_iter_mut())
+                .zip(self.generators.par_iter_mut())
+                .with_min_len(PAR_LEN)
+                .map(locate)
+                .sum()
+        } else {
+            self.positions
+                .iter()
+                .zip(state.iter_mut())
+                .zip(self.locations.iter_mut())
+                .zip(self.p_virtual.iter_mut())
+                .zip(self.offsets.iter_mut())
+                .zip(self.generators.iter_mut())
+                .map(locate)
+                .sum()
         }
-        outside
     }
 }
 

@@ -10,15 +10,21 @@
 //!   their transpose, started from the solution itself, which A⁻¹ has already tilted towards the
 //!   smallest singular direction). Both are lower bounds that are usually tight. When the
 //!   estimate exceeds [`TVD_C_MAX_CONDITION`], the factorisation fails or the solution is not
-//!   finite, the law falls back to `tvd-d1` for that step and says so in [`LawOutcome`];
+//!   finite, the law falls back to `tvd-d1` for that step and says so in [`LawOutcome`].
+//!   A is assembled directly in compressed sparse columns; its pattern, faer's symbolic
+//!   analysis (redone only when the pattern changes), the numeric factors and faer's work
+//!   space are kept in [`LawSolver`], so a step with an unchanged pattern does not allocate
+//!   on faer's simplicial path (its supernodal numeric factorisation still does);
 //! * `block-jacobi`: `p̃̇_i = (I − J_ii)⁻¹ K e_i` (Lloyd for a block with |det| < 1e-12).
 
 use crate::config::LawKind;
-use crate::voronoi::VoronoiCells;
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut};
+use crate::voronoi::{PARALLEL_MIN_GENERATORS, VoronoiCells};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
 use herd_core::Vec2;
+use rayon::prelude::*;
 
 /// cond₁(I − J) above which `tvd-c` falls back to `tvd-d1` (MATH.md §5.3).
 pub const TVD_C_MAX_CONDITION: f64 = 1e3;
@@ -36,10 +42,134 @@ pub struct LawOutcome {
 #[derive(Debug, Default)]
 pub struct LawSolver {
     ke: Vec<Vec2>,
-    triplets: Vec<Triplet<usize, usize, f64>>,
     rhs: Vec<f64>,
     work: Vec<f64>,
     x: Vec<f64>,
+    lu: SparseLu,
+}
+
+/// A = I − J in compressed sparse columns and its LU factors, all kept across steps: the
+/// symbolic analysis is redone only when the sparsity pattern changes, and the numeric factors
+/// and the solves reuse their storage.
+#[derive(Debug, Default)]
+struct SparseLu {
+    /// Column pointers, row indices (ascending within each column) and values of A.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    val: Vec<f64>,
+    /// The pattern `symbolic` was computed for.
+    symbolic_col_ptr: Vec<usize>,
+    symbolic_row_idx: Vec<usize>,
+    symbolic: Option<SymbolicLu<usize>>,
+    numeric: NumericLu<usize, f64>,
+    scratch: Scratch,
+    /// Assembly scratch, per block column: start, fill position, last block row seen.
+    block_ptr: Vec<usize>,
+    block_pos: Vec<usize>,
+    block_mark: Vec<usize>,
+}
+
+/// faer's work space, grown when a factorisation or a solve needs more.
+#[derive(Default)]
+struct Scratch(Option<MemBuffer>);
+
+impl std::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Scratch").field(&self.0.as_ref().map_or(0, |b| b.len())).finish()
+    }
+}
+
+impl Scratch {
+    /// A stack that holds `req`, or None when it cannot be allocated.
+    fn stack(&mut self, req: StackReq) -> Option<&mut MemStack> {
+        if !self.0.as_mut().is_some_and(|b| MemStack::new(b).can_hold(req)) {
+            self.0 = None;
+            self.0 = Some(MemBuffer::try_new(req).ok()?);
+        }
+        self.0.as_mut().map(|b| MemStack::new(b))
+    }
+}
+
+impl SparseLu {
+    /// Fills the CSC arrays with A = I − J for the first `n` generators. False when a
+    /// neighbour index is out of range.
+    fn assemble(&mut self, cells: &VoronoiCells, n: usize) -> bool {
+        const NONE: usize = usize::MAX;
+        // Block pattern: block row i holds columns {i} ∪ N(i); duplicates are summed.
+        self.block_ptr.clear();
+        self.block_ptr.resize(n + 1, 0);
+        self.block_mark.clear();
+        self.block_mark.resize(n, NONE);
+        for i in 0..n {
+            for j in std::iter::once(i).chain(cells.neighbours(i).map(|(j, _)| j)) {
+                if j >= n {
+                    return false;
+                }
+                if self.block_mark[j] != i {
+                    self.block_mark[j] = i;
+                    self.block_ptr[j + 1] += 1;
+                }
+            }
+        }
+        for j in 0..n {
+            self.block_ptr[j + 1] += self.block_ptr[j];
+        }
+        let nnz = 4 * self.block_ptr[n];
+        self.col_ptr.clear();
+        for j in 0..n {
+            let (start, len) = (self.block_ptr[j], self.block_ptr[j + 1] - self.block_ptr[j]);
+            self.col_ptr.extend([4 * start, 4 * start + 2 * len]);
+        }
+        self.col_ptr.push(nnz);
+        self.row_idx.resize(nnz, 0);
+        self.val.resize(nnz, 0.0);
+        self.block_pos.clear();
+        self.block_pos.extend_from_slice(&self.block_ptr[..n]);
+        self.block_mark.fill(NONE);
+        // Rows are visited in ascending order, so every column comes out sorted.
+        for i in 0..n {
+            let diag = nalgebra::Matrix2::identity() - cells.jacobian_diagonal(i);
+            let entries = std::iter::once((i, diag)).chain(cells.neighbours(i).map(|(j, b)| (j, -b)));
+            for (j, blk) in entries {
+                let duplicate = self.block_mark[j] == i;
+                if !duplicate {
+                    self.block_mark[j] = i;
+                    self.block_pos[j] += 1;
+                }
+                let (start, len) = (self.block_ptr[j], self.block_ptr[j + 1] - self.block_ptr[j]);
+                let local = self.block_pos[j] - 1 - start;
+                for b in 0..2 {
+                    let at = 4 * start + 2 * len * b + 2 * local;
+                    for a in 0..2 {
+                        self.row_idx[at + a] = 2 * i + a;
+                        if duplicate {
+                            self.val[at + a] += blk[(a, b)];
+                        } else {
+                            self.val[at + a] = blk[(a, b)];
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Redoes the symbolic analysis unless the pattern is the one it was computed for.
+    fn analyse(&mut self, dim: usize) -> bool {
+        let same =
+            self.symbolic.is_some() && self.col_ptr == self.symbolic_col_ptr && self.row_idx == self.symbolic_row_idx;
+        if !same {
+            self.symbolic = None;
+            // Fresh numeric storage: faer grows it but never shrinks it, and its simplicial
+            // factors assert that the column pointers are exactly dim + 1 long.
+            self.numeric = NumericLu::new();
+            self.symbolic_col_ptr.clone_from(&self.col_ptr);
+            self.symbolic_row_idx.clone_from(&self.row_idx);
+            let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, &self.col_ptr, None, &self.row_idx);
+            self.symbolic = factorize_symbolic_lu(pattern, Default::default()).ok();
+        }
+        self.symbolic.is_some()
+    }
 }
 
 impl LawSolver {
@@ -78,90 +208,106 @@ impl LawSolver {
         outcome
     }
 
-    /// Power-iteration estimate of cond₂(A), A = I − J, from its LU factors.
-    fn condition_2<S: SolveCore<f64>>(&mut self, lu: &S, cells: &VoronoiCells, dim: usize) -> f64 {
-        const ITERATIONS: usize = 8;
-        // σ_min: power iteration on A⁻¹A⁻ᵀ from the solution x = A⁻¹ K e.
-        self.rhs.clear();
-        self.rhs.extend_from_slice(&self.x);
-        let mut lambda_inv = 0.0f64;
-        for _ in 0..ITERATIONS {
-            let nrm = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(nrm > 0.0 && nrm.is_finite()) {
-                break;
-            }
-            self.rhs.iter_mut().for_each(|v| *v /= nrm);
-            lu.solve_transpose_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(&mut self.rhs, dim, 1));
-            lambda_inv = lambda_inv.max(self.rhs.iter().map(|v| v * v).sum::<f64>());
-            lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(&mut self.rhs, dim, 1));
-        }
-        // σ_max: power iteration on AᵀA.
-        self.rhs.clear();
-        self.rhs.extend((0..dim).map(|k| 1.0 + 0.1 * ((k * 7919) % 13) as f64));
-        let mut sigma_max2 = 0.0f64;
-        for _ in 0..ITERATIONS {
-            let nrm = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(nrm > 0.0 && nrm.is_finite()) {
-                break;
-            }
-            self.rhs.iter_mut().for_each(|v| *v /= nrm);
-            apply_a(cells, &self.rhs, &mut self.work, false);
-            sigma_max2 = sigma_max2.max(self.work.iter().map(|v| v * v).sum::<f64>());
-            apply_a(cells, &self.work, &mut self.rhs, true);
-        }
-        if lambda_inv.is_finite() { (sigma_max2 * lambda_inv).sqrt() } else { f64::INFINITY }
-    }
-
     fn d1(&self, cells: &VoronoiCells, out: &mut [Vec2]) {
-        for &i in cells.storage_order() {
-            let i = i as usize;
-            let mut v = self.ke[i] + cells.jacobian_diagonal(i) * self.ke[i];
+        let ke = &self.ke;
+        let row = |(i, o): (usize, &mut Vec2)| {
+            let mut v = ke[i] + cells.jacobian_diagonal(i) * ke[i];
             for (j, b) in cells.neighbours(i) {
-                v += b * self.ke[j];
+                v += b * ke[j];
             }
-            out[i] = v;
+            *o = v;
+        };
+        if out.len() >= PARALLEL_MIN_GENERATORS {
+            out.par_iter_mut().enumerate().with_min_len(1024).for_each(row);
+        } else {
+            out.iter_mut().enumerate().for_each(row);
         }
     }
 
     fn centralised(&mut self, cells: &VoronoiCells, out: &mut [Vec2]) -> LawOutcome {
         let n = out.len();
         let dim = 2 * n;
-        self.triplets.clear();
-        for i in 0..n {
-            let d = nalgebra::Matrix2::identity() - cells.jacobian_diagonal(i);
-            for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                self.triplets.push(Triplet::new(2 * i + a, 2 * i + b, d[(a, b)]));
-            }
-            for (j, blk) in cells.neighbours(i) {
-                for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
-                    self.triplets.push(Triplet::new(2 * i + a, 2 * j + b, -blk[(a, b)]));
-                }
-            }
-        }
         let fail = LawOutcome { condition_estimate: None, fell_back: true };
-        let Ok(mat) = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &self.triplets) else {
+        let Self { ke, rhs, work, x, lu } = self;
+        if !lu.assemble(cells, n) || !lu.analyse(dim) {
+            return fail;
+        }
+        let SparseLu { col_ptr, row_idx, val, symbolic: Some(symbolic), numeric, scratch, .. } = lu else {
             return fail;
         };
-        let Ok(lu) = mat.sp_lu() else { return fail };
+        let par = faer::get_global_parallelism();
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, par),
+            symbolic.solve_transpose_in_place_scratch::<f64>(1, par),
+        ]);
+        let Some(stack) = scratch.stack(req) else { return fail };
+        let a = SparseColMatRef::new(SymbolicSparseColMatRef::new_checked(dim, dim, col_ptr, None, row_idx), val);
+        let Ok(lu) = symbolic.factorize_numeric_lu(numeric, a, par, stack, Default::default()) else {
+            return fail;
+        };
         // Solve (I − J) x = K e.
-        self.x.clear();
-        self.x.extend(self.ke.iter().flat_map(|v| [v.x, v.y]));
-        lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(&mut self.x, dim, 1));
-        if self.x.iter().any(|v| !v.is_finite()) {
+        x.clear();
+        x.extend(ke.iter().flat_map(|v| [v.x, v.y]));
+        lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(x, dim, 1), par, stack);
+        if x.iter().any(|v| !v.is_finite()) {
             return fail;
         }
-        let cond = self.condition_2(&lu, cells, dim);
+        let cond = condition_2(lu, par, stack, cells, x, rhs, work);
         let outcome = LawOutcome {
             condition_estimate: Some(cond),
             fell_back: !(cond.is_finite() && cond <= TVD_C_MAX_CONDITION),
         };
         if !outcome.fell_back {
             for (i, o) in out.iter_mut().enumerate() {
-                *o = Vec2::new(self.x[2 * i], self.x[2 * i + 1]);
+                *o = Vec2::new(x[2 * i], x[2 * i + 1]);
             }
         }
         outcome
     }
+}
+
+/// Power-iteration estimate of cond₂(A), A = I − J, from its LU factors; `x` = A⁻¹ K e.
+fn condition_2(
+    lu: LuRef<'_, usize, f64>,
+    par: Par,
+    stack: &mut MemStack,
+    cells: &VoronoiCells,
+    x: &[f64],
+    rhs: &mut Vec<f64>,
+    work: &mut Vec<f64>,
+) -> f64 {
+    const ITERATIONS: usize = 8;
+    let dim = x.len();
+    // σ_min: power iteration on A⁻¹A⁻ᵀ from the solution x = A⁻¹ K e.
+    rhs.clear();
+    rhs.extend_from_slice(x);
+    let mut lambda_inv = 0.0f64;
+    for _ in 0..ITERATIONS {
+        let nrm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(nrm > 0.0 && nrm.is_finite()) {
+            break;
+        }
+        rhs.iter_mut().for_each(|v| *v /= nrm);
+        lu.solve_transpose_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, 1), par, stack);
+        lambda_inv = lambda_inv.max(rhs.iter().map(|v| v * v).sum::<f64>());
+        lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, 1), par, stack);
+    }
+    // σ_max: power iteration on AᵀA.
+    rhs.clear();
+    rhs.extend((0..dim).map(|k| 1.0 + 0.1 * ((k * 7919) % 13) as f64));
+    let mut sigma_max2 = 0.0f64;
+    for _ in 0..ITERATIONS {
+        let nrm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(nrm > 0.0 && nrm.is_finite()) {
+            break;
+        }
+        rhs.iter_mut().for_each(|v| *v /= nrm);
+        apply_a(cells, rhs, work, false);
+        sigma_max2 = sigma_max2.max(work.iter().map(|v| v * v).sum::<f64>());
+        apply_a(cells, work, rhs, true);
+    }
+    if lambda_inv.is_finite() { (sigma_max2 * lambda_inv).sqrt() } else { f64::INFINITY }
 }
 
 /// `out = A x` (or `Aᵀ x`) for A = I − ∂C/∂p, stacked (u, v) per generator.

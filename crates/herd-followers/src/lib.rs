@@ -24,6 +24,7 @@
 
 pub mod config;
 pub mod coverage;
+pub mod delaunay;
 pub mod density;
 pub mod error;
 pub mod homography;
@@ -35,9 +36,10 @@ pub use config::{
     DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, LawKind, TransformKind,
 };
 pub use coverage::{Coverage, CoverageMetrics, FollowerLocation, StepReport};
+pub use delaunay::TriangulationStats;
 pub use density::{Density, GaussianComponent};
 pub use error::FollowerError;
 pub use homography::{Bilinear, Homography, Mat2, Mat3, rung_jump};
 pub use laws::{LawOutcome, LawSolver, TVD_C_MAX_CONDITION};
 pub use location::{DomainMaps, Location, MeshMap};
-pub use voronoi::{Rect, VoronoiCells};
+pub use voronoi::{PARALLEL_MIN_GENERATORS, Rect, VoronoiCells};

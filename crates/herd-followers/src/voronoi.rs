@@ -1,21 +1,26 @@
 //! Voronoi coverage quantities of a point set in a rectangle (MATH.md §5.1–5.2).
 //!
-//! [`VoronoiCells::compute`] bulk-loads a `spade` Delaunay triangulation of the generators
-//! plus four far "ghost" points (so every real cell is bounded), takes the Voronoi vertices as
-//! face circumcentres, clips each cell to the rectangle (Sutherland–Hodgman, only for cells
-//! that cross it), and computes mass, centroid and, on request, the sparse block Jacobian
-//! ∂C/∂p from the boundary integrals over the Voronoi ridges (each ridge is the segment between
-//! the circumcentres of the two faces of a Delaunay edge, clipped to the rectangle). Only pairs
-//! whose clipped ridge has positive length are neighbours.
+//! [`VoronoiCells::compute`] keeps a Delaunay triangulation of the generators plus four far
+//! "ghost" points (so every real cell is bounded): `spade` bulk-loads it the first time, and
+//! later calls repair the previous one by exact edge flips ([`crate::delaunay`]). The Voronoi
+//! vertices are the triangles' circumcentres; each cell is clipped to the rectangle
+//! (Sutherland–Hodgman, only for cells that cross it), and its mass, centroid and, on request,
+//! the sparse block Jacobian ∂C/∂p follow from the boundary integrals over the Voronoi ridges
+//! (each ridge is the segment between the circumcentres of the two triangles of a Delaunay
+//! edge, clipped to the rectangle). Only pairs whose clipped ridge has positive length are
+//! neighbours.
 //!
-//! All output buffers are reused between calls; the only per-call allocation is the
-//! triangulation spade builds.
+//! The cell pass works in fixed chunks of generators, on the rayon pool from
+//! [`PARALLEL_MIN_GENERATORS`] on; each generator's results depend only on the triangulation,
+//! so they are the same whatever the number of threads. All buffers are reused between calls:
+//! a repaired step allocates nothing once warm; a rebuild allocates inside `spade`.
 
+use crate::delaunay::{Triangulation, TriangulationStats, Update, next, prev};
 use crate::density::{Density, GaussianComponent, QuadratureRules, gaussian_value};
 use crate::error::FollowerError;
 use crate::homography::Mat2;
 use herd_core::Vec2;
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use rayon::prelude::*;
 
 /// The axis-aligned rectangle `[0, width] × [0, height]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,26 +53,30 @@ impl Rect {
         p.x >= 0.0 && p.x <= self.width && p.y >= 0.0 && p.y <= self.height
     }
 
-    /// `p` clipped into the open rectangle, `margin` away from the sides (capped at a quarter
-    /// of each side).
+    /// `p` pulled into the open rectangle: unchanged at least `margin` (capped at a quarter of
+    /// each side) from the sides; closer or beyond, each coordinate is compressed into
+    /// `(0, margin]` from its side, continuously and strictly monotonically (a point `d` beyond
+    /// a side lands at `m² / (2m + d)`). Unlike a plain clamp, this keeps distinct points
+    /// distinct, so followers outside the domain do not become exactly collinear generators
+    /// (which would force a rebuild of the triangulation).
     #[inline]
     pub fn clip_open(&self, p: Vec2, margin: f64) -> Vec2 {
         let mx = margin.min(0.25 * self.width);
         let my = margin.min(0.25 * self.height);
-        Vec2::new(p.x.clamp(mx, self.width - mx), p.y.clamp(my, self.height - my))
+        Vec2::new(pull_inside(p.x, self.width, mx), pull_inside(p.y, self.height, my))
     }
 }
 
-#[derive(Clone, Copy, Debug)]
-struct Site {
-    pos: Point2<f64>,
-    id: u32,
-}
-
-impl HasPosition for Site {
-    type Scalar = f64;
-    fn position(&self) -> Point2<f64> {
-        self.pos
+/// `x` compressed into `(0, side)` within `m` of each end: identity on `[m, side − m]`,
+/// `m² / (2m − x)` below `m`, and the mirror image above `side − m`.
+#[inline]
+fn pull_inside(x: f64, side: f64, m: f64) -> f64 {
+    if x < m {
+        m * m / (2.0 * m - x)
+    } else if x > side - m {
+        side - m * m / (2.0 * m - (side - x))
+    } else {
+        x
     }
 }
 
@@ -78,9 +87,31 @@ pub const SEPARATION_FRACTION: f64 = 1e-7;
 /// Ridges shorter than this fraction of the diagonal do not make two cells neighbours.
 pub const RIDGE_FRACTION: f64 = 1e-12;
 const MAX_SEPARATION_ROUNDS: usize = 8;
+/// Generators per work chunk of the cell pass (fixed, so results never depend on threads).
+const CHUNK: usize = 512;
+/// From this many generators on, the cell pass runs on the rayon pool.
+pub const PARALLEL_MIN_GENERATORS: usize = 4096;
+
+/// The cells, neighbours and Jacobian blocks of one chunk of generators.
+#[derive(Debug, Default)]
+struct ChunkOut {
+    cell_vertices: Vec<Vec2>,
+    neighbour: Vec<u32>,
+    block: Vec<Mat2>,
+    to_separate: Vec<u32>,
+    massless: usize,
+    // scratch
+    poly: Vec<Vec2>,
+    poly_tmp: Vec<Vec2>,
+    /// Around the current vertex, counter-clockwise: left-triangle circumcentres and the
+    /// far ends of the out-edges.
+    ring_cc: Vec<Vec2>,
+    ring_to: Vec<u32>,
+}
 
 /// Clipped Voronoi cells of a point set in a [`Rect`], their masses and centroids, and the
-/// sparse Jacobian ∂C/∂p. Reuse one value across steps: its buffers are kept.
+/// sparse Jacobian ∂C/∂p. Reuse one value across steps: its buffers and its triangulation
+/// are kept, and the triangulation is repaired rather than rebuilt (see [`crate::delaunay`]).
 #[derive(Debug, Default)]
 pub struct VoronoiCells {
     n: usize,
@@ -89,24 +120,38 @@ pub struct VoronoiCells {
     area: Vec<f64>,
     mass: Vec<f64>,
     centroid: Vec<Vec2>,
-    /// Per generator: [cell start, cell length, row start, row length].
+    /// Per internal vertex (slot), inside its chunk: [cell start, cell length, row start, row
+    /// length].
     meta: Vec<[u32; 4]>,
-    /// Generator ids in processing (storage) order.
+    /// Generator ids in processing (slot) order: the triangulation's Morton order.
     order: Vec<u32>,
-    cell_vertices: Vec<Vec2>,
-    neighbour: Vec<u32>,
-    block: Vec<Mat2>,
+    /// Slot of each generator id.
+    slot: Vec<u32>,
+    // per-slot results of the cell pass, scattered to the per-id arrays afterwards
+    area_s: Vec<f64>,
+    mass_s: Vec<f64>,
+    centroid_s: Vec<Vec2>,
+    diag_s: Vec<Mat2>,
+    chunks: Vec<ChunkOut>,
     diag: Vec<Mat2>,
     has_jacobian: bool,
     massless: usize,
     separated: usize,
+    tri: Triangulation,
     // scratch
     circumcenter: Vec<Vec2>,
-    poly: Vec<Vec2>,
-    poly_tmp: Vec<Vec2>,
-    ring: Vec<(Vec2, u32, Vec2)>,
-    flagged: Vec<bool>,
     to_separate: Vec<u32>,
+}
+
+/// What the cell pass of one chunk reads.
+struct PassInput<'a> {
+    tri: &'a Triangulation,
+    circumcenter: &'a [Vec2],
+    rect: Rect,
+    n: usize,
+    components: &'a [GaussianComponent],
+    rules: Option<&'a QuadratureRules>,
+    with_jacobian: bool,
 }
 
 impl VoronoiCells {
@@ -152,29 +197,16 @@ impl VoronoiCells {
         self.generators.clear();
         self.generators.extend_from_slice(points);
         self.separated = 0;
-        self.flagged.clear();
-        self.flagged.resize(n, false);
         let diag = rect.diagonal();
         for round in 0..=MAX_SEPARATION_ROUNDS {
-            let tri = self.triangulate(rect)?;
-            self.to_separate.clear();
-            if tri.num_vertices() < n + 4 {
-                // spade merged duplicates: find the generators that are missing.
-                self.flagged.iter_mut().for_each(|f| *f = true);
-                for v in tri.vertices() {
-                    if let Some(f) = self.flagged.get_mut(v.data().id as usize) {
-                        *f = false;
+            match self.tri.update(&self.generators, rect, &mut self.to_separate)? {
+                Update::Merged => {}
+                Update::Ready => {
+                    if self.process(rect, density, with_jacobian) {
+                        self.has_jacobian = with_jacobian;
+                        return Ok(());
                     }
                 }
-                for (i, f) in self.flagged.iter_mut().enumerate() {
-                    if *f {
-                        self.to_separate.push(i as u32);
-                        *f = false;
-                    }
-                }
-            } else if self.process(&tri, rect, density, with_jacobian) {
-                self.has_jacobian = with_jacobian;
-                return Ok(());
             }
             if round == MAX_SEPARATION_ROUNDS {
                 break;
@@ -192,136 +224,89 @@ impl VoronoiCells {
         Err(FollowerError::Coincident { count: self.to_separate.len() })
     }
 
-    fn triangulate(&self, rect: Rect) -> Result<DelaunayTriangulation<Site>, FollowerError> {
-        let n = self.generators.len();
-        let mut sites = Vec::with_capacity(n + 4);
-        sites
-            .extend(self.generators.iter().enumerate().map(|(i, p)| Site { pos: Point2::new(p.x, p.y), id: i as u32 }));
-        let c = Vec2::new(0.5 * rect.width, 0.5 * rect.height);
-        let d = 10.0 * (rect.width + rect.height);
-        for (k, off) in [(d, 0.0), (0.0, d), (-d, 0.0), (0.0, -d)].into_iter().enumerate() {
-            sites.push(Site { pos: Point2::new(c.x + off.0, c.y + off.1), id: (n + k) as u32 });
-        }
-        DelaunayTriangulation::<Site>::bulk_load(sites).map_err(|e| FollowerError::Triangulation(format!("{e:?}")))
-    }
-
     /// The main pass. Returns false (and fills `to_separate`) when near-coincident generators
     /// were found, so the caller separates them and retries.
-    fn process(
-        &mut self,
-        tri: &DelaunayTriangulation<Site>,
-        rect: Rect,
-        density: &Density,
-        with_jacobian: bool,
-    ) -> bool {
+    fn process(&mut self, rect: Rect, density: &Density, with_jacobian: bool) -> bool {
         let n = self.n;
-        let diag = rect.diagonal();
-        let coincident = COINCIDENT_FRACTION * diag;
-        let ridge_min = RIDGE_FRACTION * diag;
-        self.circumcenter.clear();
-        self.circumcenter.resize(tri.num_all_faces(), Vec2::zeros());
-        for f in tri.inner_faces() {
-            let [a, b, c] = f.vertices().map(|v| {
-                let p = v.data().pos;
-                Vec2::new(p.x, p.y)
-            });
-            self.circumcenter[f.fix().index()] = circumcenter(a, b, c);
+        let parallel = n >= PARALLEL_MIN_GENERATORS;
+        // Voronoi vertices: the triangles' circumcentres.
+        let (pos, tri) = (self.tri.positions(), self.tri.triangles());
+        let faces = tri.len() / 3;
+        self.circumcenter.resize(faces, Vec2::zeros());
+        let circumcentres = |(k, out): (usize, &mut [Vec2])| {
+            for (j, cc) in out.iter_mut().enumerate() {
+                let t = 3 * (k * 4 * CHUNK + j);
+                let [a, b, c] = [tri[t], tri[t + 1], tri[t + 2]].map(|v| pos[v as usize]);
+                *cc = circumcenter(a, b, c);
+            }
+        };
+        if parallel {
+            self.circumcenter.par_chunks_mut(4 * CHUNK).enumerate().for_each(circumcentres);
+        } else {
+            self.circumcenter.chunks_mut(4 * CHUNK).enumerate().for_each(circumcentres);
         }
-        resize(&mut self.area, n, 0.0);
-        resize(&mut self.mass, n, 0.0);
-        resize(&mut self.centroid, n, Vec2::zeros());
+        resize(&mut self.area_s, n, 0.0);
+        resize(&mut self.mass_s, n, 0.0);
+        resize(&mut self.centroid_s, n, Vec2::zeros());
         resize(&mut self.meta, n, [0; 4]);
+        resize(&mut self.diag_s, n, Mat2::zeros());
         self.order.clear();
-        resize(&mut self.diag, n, Mat2::zeros());
-        self.cell_vertices.clear();
-        self.neighbour.clear();
-        self.block.clear();
-        self.massless = 0;
+        self.order.extend_from_slice(self.tri.ext_of_int());
+        self.slot.clear();
+        self.slot.extend_from_slice(self.tri.int_of_ext());
+        let chunk_count = n.div_ceil(CHUNK);
+        self.chunks.resize_with(chunk_count, ChunkOut::default);
         let (components, rules) = match density {
             Density::Uniform => (&[][..], None),
             Density::GaussianMixture { components, rules } => (&components[..], Some(rules)),
         };
-        for v in tri.vertices() {
-            let i = v.data().id as usize;
-            if i >= n {
-                continue;
-            }
-            let g = Vec2::new(v.data().pos.x, v.data().pos.y);
-            // One walk around the vertex: left-face circumcentres (the cell, CCW) and the
-            // neighbours. The right face of out-edge k is the left face of out-edge k − 1.
-            self.poly.clear();
-            self.ring.clear();
-            for e in v.out_edges() {
-                let cc = self.circumcenter[e.face().fix().index()];
-                self.poly.push(cc);
-                let to = *e.to().data();
-                self.ring.push((cc, to.id, Vec2::new(to.pos.x, to.pos.y)));
-            }
-            clip_to_rect(&mut self.poly, &mut self.poly_tmp, rect);
-            let cell_start = self.cell_vertices.len() as u32;
-            let cell_len = self.poly.len() as u32;
-            self.order.push(i as u32);
-            self.cell_vertices.extend_from_slice(&self.poly);
-            let (area, c_uniform) = shoelace(&self.poly, g);
-            self.area[i] = area;
-            let (mass, centroid, uniform_cell) = match rules {
-                None => (area, c_uniform, true),
-                Some(r) => {
-                    let (m, c) = fan_quadrature(&self.poly, g, components, r);
-                    if m > 1e-300 && m.is_finite() && c.x.is_finite() && c.y.is_finite() {
-                        (m, c, false)
-                    } else {
-                        self.massless += 1;
-                        (0.0, c_uniform, true)
-                    }
-                }
-            };
-            self.mass[i] = mass;
-            self.centroid[i] = centroid;
-            // Ridges: Delaunay edges i → j with a clipped ridge of positive length.
-            let row_start = self.neighbour.len() as u32;
-            let mut d_ii = Mat2::zeros();
-            let m = self.ring.len();
-            for k in 0..m {
-                let (c_left, j, pj) = self.ring[k];
-                let j = j as usize;
-                if j >= n {
-                    continue;
-                }
-                let dij = (pj - g).norm();
-                if dij <= coincident {
-                    self.to_separate.push(i.max(j) as u32);
-                    continue;
-                }
-                if !with_jacobian {
-                    continue;
-                }
-                let c_right = self.ring[(k + m - 1) % m].0;
-                let Some((a, b)) = clip_segment(c_right, c_left, rect) else { continue };
-                let len = (b - a).norm();
-                if len <= ridge_min {
-                    continue;
-                }
-                let (s_j, s_i, denom) = if uniform_cell {
-                    // s(c, r) is affine in r: s(c, p_j) = s(c, p_i) − (ℓ/2)(a + b − 2c)(p_j − p_i)ᵀ.
-                    let s_i = segment_moment(a, b, len, centroid, g);
-                    let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * (0.5 * len);
-                    (s_j, s_i, area * dij)
-                } else {
-                    let r = rules.expect("non-uniform cells exist only with quadrature rules");
-                    let (sj, si) = segment_moment_weighted(a, b, len, centroid, pj, g, components, r);
-                    (sj, si, mass * dij)
-                };
-                if denom.is_nan() || denom <= 0.0 {
-                    continue;
-                }
-                let inv = 1.0 / denom;
-                self.neighbour.push(j as u32);
-                self.block.push(s_j * -inv);
-                d_ii += s_i * inv;
-            }
-            self.meta[i] = [cell_start, cell_len, row_start, self.neighbour.len() as u32 - row_start];
-            self.diag[i] = d_ii;
+        let input =
+            PassInput { tri: &self.tri, circumcenter: &self.circumcenter, rect, n, components, rules, with_jacobian };
+        type Item<'a> = (
+            usize,
+            (
+                (((&'a mut ChunkOut, &'a mut [f64]), &'a mut [f64]), &'a mut [Vec2]),
+                (&'a mut [Mat2], &'a mut [[u32; 4]]),
+            ),
+        );
+        let work = |(ci, ((((out, area), mass), centroid), (diag, meta))): Item<'_>| {
+            process_chunk(&input, ci * CHUNK, out, area, mass, centroid, diag, meta);
+        };
+        if parallel {
+            self.chunks
+                .par_iter_mut()
+                .zip(self.area_s.par_chunks_mut(CHUNK))
+                .zip(self.mass_s.par_chunks_mut(CHUNK))
+                .zip(self.centroid_s.par_chunks_mut(CHUNK))
+                .zip(self.diag_s.par_chunks_mut(CHUNK).zip(self.meta.par_chunks_mut(CHUNK)))
+                .enumerate()
+                .for_each(work);
+        } else {
+            self.chunks
+                .iter_mut()
+                .zip(self.area_s.chunks_mut(CHUNK))
+                .zip(self.mass_s.chunks_mut(CHUNK))
+                .zip(self.centroid_s.chunks_mut(CHUNK))
+                .zip(self.diag_s.chunks_mut(CHUNK).zip(self.meta.chunks_mut(CHUNK)))
+                .enumerate()
+                .for_each(work);
+        }
+        // Back to generator ids.
+        resize(&mut self.area, n, 0.0);
+        resize(&mut self.mass, n, 0.0);
+        resize(&mut self.centroid, n, Vec2::zeros());
+        resize(&mut self.diag, n, Mat2::zeros());
+        for (k, &i) in self.order.iter().enumerate() {
+            let i = i as usize;
+            self.area[i] = self.area_s[k];
+            self.mass[i] = self.mass_s[k];
+            self.centroid[i] = self.centroid_s[k];
+            self.diag[i] = self.diag_s[k];
+        }
+        self.massless = self.chunks.iter().map(|c| c.massless).sum();
+        self.to_separate.clear();
+        for c in &self.chunks {
+            self.to_separate.extend_from_slice(&c.to_separate);
         }
         if self.to_separate.is_empty() {
             true
@@ -382,8 +367,9 @@ impl VoronoiCells {
         if i >= self.n {
             return &[];
         }
-        let [s, l, _, _] = self.meta[i];
-        &self.cell_vertices[s as usize..(s + l) as usize]
+        let k = self.slot[i] as usize;
+        let [s, l, _, _] = self.meta[k];
+        &self.chunks[k / CHUNK].cell_vertices[s as usize..(s + l) as usize]
     }
 
     /// True when the last computation produced ∂C/∂p.
@@ -394,13 +380,19 @@ impl VoronoiCells {
     /// The Voronoi neighbours of `i` (ridge of positive length) with the blocks ∂C_i/∂p_j,
     /// counter-clockwise. Empty without a Jacobian.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, &Mat2)> + '_ {
+        let k = if i < self.n { self.slot[i] as usize } else { 0 };
         let (s, l) =
-            if i < self.n && self.has_jacobian { (self.meta[i][2] as usize, self.meta[i][3] as usize) } else { (0, 0) };
-        self.neighbour[s..s + l].iter().zip(&self.block[s..s + l]).map(|(&j, b)| (j as usize, b))
+            if i < self.n && self.has_jacobian { (self.meta[k][2] as usize, self.meta[k][3] as usize) } else { (0, 0) };
+        let chunk = self.chunks.get(k / CHUNK);
+        let (neighbour, block) = match chunk {
+            Some(c) if l > 0 => (&c.neighbour[s..s + l], &c.block[s..s + l]),
+            _ => (&[][..], &[][..]),
+        };
+        neighbour.iter().zip(block).map(|(&j, b)| (j as usize, b))
     }
 
-    /// Generator ids in storage order: iterating rows in this order reads the neighbour
-    /// blocks sequentially (used by the laws for cache locality).
+    /// Generator ids in storage order (the triangulation's Morton order): iterating rows in
+    /// this order reads the neighbour blocks sequentially.
     pub fn storage_order(&self) -> &[u32] {
         &self.order
     }
@@ -420,7 +412,147 @@ impl VoronoiCells {
 
     /// Total number of neighbour blocks (twice the number of neighbour pairs).
     pub fn neighbour_block_count(&self) -> usize {
-        if self.has_jacobian { self.neighbour.len() } else { 0 }
+        if self.has_jacobian { self.chunks.iter().map(|c| c.neighbour.len()).sum() } else { 0 }
+    }
+
+    /// Whether the last computation rebuilt or repaired its triangulation, and how many flips.
+    pub fn triangulation_stats(&self) -> TriangulationStats {
+        self.tri.stats()
+    }
+
+    /// Triangulation rebuilds and repairs over this value's life.
+    pub fn triangulation_counts(&self) -> (usize, usize) {
+        self.tri.counts()
+    }
+}
+
+/// The cell pass for the internal vertices (slots) `first .. first + area_out.len()`.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn process_chunk(
+    input: &PassInput<'_>,
+    first: usize,
+    out: &mut ChunkOut,
+    area_out: &mut [f64],
+    mass_out: &mut [f64],
+    centroid_out: &mut [Vec2],
+    diag_out: &mut [Mat2],
+    meta_out: &mut [[u32; 4]],
+) {
+    let PassInput { tri, circumcenter, rect, n, components, rules, with_jacobian } = *input;
+    let diag = rect.diagonal();
+    let coincident = COINCIDENT_FRACTION * diag;
+    let ridge_min = RIDGE_FRACTION * diag;
+    let (pos, tri_v, twin, ext) = (tri.positions(), tri.triangles(), tri.twins(), tri.ext_of_int());
+    out.cell_vertices.clear();
+    out.neighbour.clear();
+    out.block.clear();
+    out.to_separate.clear();
+    out.massless = 0;
+    for scratch in [&mut out.ring_cc, &mut out.poly, &mut out.poly_tmp] {
+        scratch.clear();
+        scratch.reserve(RING_CAPACITY);
+    }
+    out.ring_to.clear();
+    out.ring_to.reserve(RING_CAPACITY);
+    for k in 0..area_out.len() {
+        let i = first + k;
+        let g = pos[i];
+        // One walk around the vertex: left-triangle circumcentres (the cell, CCW) and the
+        // neighbours. Half-edge e leaves i; the next one counter-clockwise is twin(prev(e)).
+        // The right triangle of out-edge k is the left triangle of out-edge k − 1.
+        out.ring_cc.clear();
+        out.ring_to.clear();
+        let e0 = tri.out_edge(i);
+        let mut e = e0;
+        loop {
+            out.ring_cc.push(circumcenter[(e / 3) as usize]);
+            out.ring_to.push(tri_v[next(e) as usize]);
+            e = twin[prev(e) as usize];
+            if e == e0 || e == crate::delaunay::NONE || out.ring_to.len() > tri_v.len() {
+                break;
+            }
+        }
+        out.poly.clear();
+        out.poly.extend_from_slice(&out.ring_cc);
+        clip_to_rect(&mut out.poly, &mut out.poly_tmp, rect);
+        let cell_start = out.cell_vertices.len() as u32;
+        let cell_len = out.poly.len() as u32;
+        out.cell_vertices.extend_from_slice(&out.poly);
+        let (area, c_uniform) = shoelace(&out.poly, g);
+        area_out[k] = area;
+        let (mass, centroid, uniform_cell) = match rules {
+            None => (area, c_uniform, true),
+            Some(r) => {
+                let (m, c) = fan_quadrature(&out.poly, g, components, r);
+                if m > 1e-300 && m.is_finite() && c.x.is_finite() && c.y.is_finite() {
+                    (m, c, false)
+                } else {
+                    out.massless += 1;
+                    (0.0, c_uniform, true)
+                }
+            }
+        };
+        mass_out[k] = mass;
+        centroid_out[k] = centroid;
+        // Ridges: Delaunay edges i → j with a clipped ridge of positive length.
+        let row_start = out.neighbour.len() as u32;
+        let mut d_ii = Mat2::zeros();
+        let m = out.ring_to.len();
+        for r in 0..m {
+            let j = out.ring_to[r] as usize;
+            if j >= n {
+                continue;
+            }
+            let (c_left, pj) = (out.ring_cc[r], pos[j]);
+            let dij = (pj - g).norm();
+            if dij <= coincident {
+                out.to_separate.push(ext[i].max(ext[j]));
+                continue;
+            }
+            if !with_jacobian {
+                continue;
+            }
+            let c_right = out.ring_cc[if r == 0 { m - 1 } else { r - 1 }];
+            let Some((a, b)) = clip_segment(c_right, c_left, rect) else { continue };
+            let len = (b - a).norm();
+            if len <= ridge_min {
+                continue;
+            }
+            let (s_j, s_i, denom) = if uniform_cell {
+                // s(c, r) is affine in r: s(c, p_j) = s(c, p_i) − (ℓ/2)(a + b − 2c)(p_j − p_i)ᵀ.
+                let s_i = segment_moment(a, b, len, centroid, g);
+                let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * (0.5 * len);
+                (s_j, s_i, area * dij)
+            } else {
+                let r = rules.expect("non-uniform cells exist only with quadrature rules");
+                let (sj, si) = segment_moment_weighted(a, b, len, centroid, pj, g, components, r);
+                (sj, si, mass * dij)
+            };
+            if denom.is_nan() || denom <= 0.0 {
+                continue;
+            }
+            let inv = 1.0 / denom;
+            out.neighbour.push(ext[j]);
+            out.block.push(s_j * -inv);
+            d_ii += s_i * inv;
+        }
+        meta_out[k] = [cell_start, cell_len, row_start, out.neighbour.len() as u32 - row_start];
+        diag_out[k] = d_ii;
+    }
+    // Headroom, so that a later step with a few more cell vertices or ridges does not allocate.
+    headroom(&mut out.cell_vertices);
+    headroom(&mut out.neighbour);
+    headroom(&mut out.block);
+}
+
+/// Cell vertices per Voronoi cell that the walk scratch holds without growing.
+const RING_CAPACITY: usize = 64;
+
+/// Makes the capacity at least twice the length (no-op when it already is).
+pub(crate) fn headroom<T>(v: &mut Vec<T>) {
+    if v.capacity() < 2 * v.len() {
+        v.reserve(v.len());
     }
 }
 
@@ -466,7 +598,7 @@ fn clip_to_rect(poly: &mut Vec<Vec2>, tmp: &mut Vec<Vec2>, rect: Rect) {
         }
         for k in 0..m {
             let cur = poly[k];
-            let prev = poly[(k + m - 1) % m];
+            let prev = poly[if k == 0 { m - 1 } else { k - 1 }];
             let dc = nrm.dot(&cur) + off;
             let dp = nrm.dot(&prev) + off;
             if dc >= 0.0 {
@@ -530,7 +662,7 @@ pub(crate) fn shoelace(poly: &[Vec2], origin: Vec2) -> (f64, Vec2) {
     let (mut a2, mut c) = (0.0, Vec2::zeros());
     for k in 0..m {
         let a = poly[k] - origin;
-        let b = poly[(k + 1) % m] - origin;
+        let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
         let cr = cross(a, b);
         a2 += cr;
         c += (a + b) * cr;
@@ -544,7 +676,7 @@ fn fan_quadrature(poly: &[Vec2], origin: Vec2, comps: &[GaussianComponent], rule
     let (mut mass, mut first) = (0.0, Vec2::zeros());
     for k in 0..m {
         let a = poly[k] - origin;
-        let b = poly[(k + 1) % m] - origin;
+        let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
         let area = 0.5 * cross(a, b);
         if area <= 0.0 {
             continue;
@@ -604,6 +736,21 @@ mod tests {
         let (area, c) = shoelace(&poly, Vec2::new(0.3, 0.3));
         assert!((area - 2.0).abs() < 1e-15);
         assert!((c - Vec2::new(1.0, 0.5)).norm() < 1e-15);
+    }
+
+    #[test]
+    fn pulling_inside_is_continuous_monotone_and_strictly_inside() {
+        let r = Rect::new(2.0, 1.0);
+        let m = 1e-3;
+        let xs = [-1e9, -5.0, -1e-3, 0.0, 5e-4, 1e-3, 0.5, 2.0 - 1e-3, 2.0 - 5e-4, 2.0, 2.0 + 1e-3, 7.0, 1e9];
+        let us: Vec<f64> = xs.iter().map(|&x| r.clip_open(Vec2::new(x, 0.5), m).x).collect();
+        assert!(us.windows(2).all(|w| w[0] < w[1]), "strictly increasing: {us:?}");
+        assert!(us.iter().all(|&u| u > 0.0 && u < 2.0));
+        assert_eq!(r.clip_open(Vec2::new(0.5, 0.25), m), Vec2::new(0.5, 0.25));
+        for x in [m, 2.0 - m] {
+            let (a, b) = (r.clip_open(Vec2::new(x - 1e-12, 0.5), m).x, r.clip_open(Vec2::new(x + 1e-12, 0.5), m).x);
+            assert!((a - b).abs() < 1e-11, "continuous at {x}");
+        }
     }
 
     #[test]

@@ -1,0 +1,94 @@
+//! A warm coverage step allocates nothing: the laws lloyd, tvd-d1 and block-jacobi, uniform and
+//! Gaussian density, both transforms, sequential (N below the parallel threshold) and parallel (N above it).
+//!
+//! The parallel case runs inside a rayon pool, as `herd batch` runs do: called from a thread
+//! outside the pool, rayon hands each parallel loop to the pool through its injector queue,
+//! which allocates one block per 63 loops (that is rayon's, not ours, and is not counted here).
+//!
+//! A plain `main` (`harness = false`): dhat counts the whole process, and libtest's own threads
+//! would allocate alongside the measured steps.
+mod common;
+
+use common::{Motion, OwnedDomain, moving_domain};
+use herd_core::Vec2;
+use herd_core::rng::{Stream, seeded_stream};
+use herd_followers::{
+    Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LawKind, PARALLEL_MIN_GENERATORS,
+    TransformKind,
+};
+
+#[global_allocator]
+static ALLOC: dhat::Alloc = dhat::Alloc;
+
+const DT_S: f64 = 0.005;
+
+fn domains(steps: usize) -> Vec<OwnedDomain> {
+    let motion = Motion { omega: 0.2, velocity: Vec2::new(0.8, -0.3), deform: 0.05, freq: 1.5 };
+    (0..steps).map(|k| moving_domain(10, motion, k as f64 * DT_S)).collect()
+}
+
+/// Allocations (blocks) made by `measured` warm steps after `warm` steps.
+fn blocks_per_run(cfg: &FollowersConfig, warm: usize, measured: usize) -> u64 {
+    let ds = domains(warm + measured);
+    let mut rng = seeded_stream(5, Stream::FollowerInit);
+    let mut cov = Coverage::new(cfg, &ds[0], &mut rng).expect("valid config");
+    for d in &ds[..warm] {
+        cov.update(d).expect("update");
+        cov.advance(DT_S).expect("advance");
+    }
+    let before = dhat::HeapStats::get().total_blocks;
+    for d in &ds[warm..] {
+        cov.update(d).expect("update");
+        cov.evaluate(d).expect("evaluate");
+        cov.locate_all(d).expect("locate");
+        cov.advance(DT_S).expect("advance");
+    }
+    let after = dhat::HeapStats::get().total_blocks;
+    let (rebuilds, _) = cov.cells().triangulation_counts();
+    assert_eq!(rebuilds, 1, "{cfg:?}: the measured steps repaired the triangulation");
+    after - before
+}
+
+fn main() {
+    let name = "warm_coverage_steps_allocate_nothing";
+    if std::env::args().skip(1).any(|a| !a.starts_with('-') && !name.contains(a.as_str())) {
+        println!("0 passed; 0 failed; 1 filtered out");
+        return;
+    }
+    warm_coverage_steps_allocate_nothing();
+    println!("test {name} ... ok\n1 passed; 0 failed");
+}
+
+fn warm_coverage_steps_allocate_nothing() {
+    let _profiler = dhat::Profiler::builder().testing().build();
+    let gaussian = DensityConfig {
+        kind: DensityKind::GaussianMixture,
+        components: vec![GaussianComponentConfig { mean: [3.0, 0.5], sigma: 0.4, weight: 1.0 }],
+    };
+    let mut pool = None;
+    for count in [200, PARALLEL_MIN_GENERATORS + 1000] {
+        if count >= PARALLEL_MIN_GENERATORS && pool.is_none() {
+            // Built only now: starting worker threads allocates, and must not overlap the
+            // sequential measurements.
+            let p = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("a rayon pool");
+            p.broadcast(|_| ());
+            pool = Some(p);
+        }
+        // Not tvd-c: faer re-analyses the sparsity pattern whenever a Voronoi neighbour changes,
+        // and its supernodal LU allocates inside (docs/PERFORMANCE.md).
+        for law in [LawKind::Lloyd, LawKind::TvdD1, LawKind::BlockJacobi] {
+            for (transform, density) in [
+                (TransformKind::Perspective, DensityConfig::default()),
+                (TransformKind::Bilinear, DensityConfig::default()),
+                (TransformKind::Perspective, gaussian.clone()),
+            ] {
+                let cfg = FollowersConfig { count, law, transform, density, ..FollowersConfig::default() };
+                let blocks = match &pool {
+                    Some(p) => p.install(|| blocks_per_run(&cfg, 8, 12)),
+                    None => blocks_per_run(&cfg, 8, 12),
+                };
+                dhat::assert_eq!(blocks, 0, "N = {count}, {law:?}, {transform:?}, {:?}", cfg.density.kind);
+            }
+        }
+    }
+}
