@@ -42,6 +42,9 @@ pub struct LawOutcome {
 #[derive(Debug, Default)]
 pub struct LawSolver {
     ke: Vec<Vec2>,
+    /// TVD-D1 scratch: K e and the result in the cells' slot order.
+    ke_slot: Vec<Vec2>,
+    v_slot: Vec<Vec2>,
     rhs: Vec<f64>,
     work: Vec<f64>,
     x: Vec<f64>,
@@ -208,19 +211,30 @@ impl LawSolver {
         outcome
     }
 
-    fn d1(&self, cells: &VoronoiCells, out: &mut [Vec2]) {
-        let ke = &self.ke;
-        let row = |(i, o): (usize, &mut Vec2)| {
-            let mut v = ke[i] + cells.jacobian_diagonal(i) * ke[i];
-            for (j, b) in cells.neighbours(i) {
-                v += b * ke[j];
+    /// TVD-D1, row by row in the cells' slot (Morton) order, so that the neighbours' K e read
+    /// memory that is close together; then scattered back to generator ids.
+    fn d1(&mut self, cells: &VoronoiCells, out: &mut [Vec2]) {
+        let ids = cells.slot_ids();
+        let diag = cells.slot_diagonal();
+        self.ke_slot.clear();
+        self.ke_slot.extend(ids.iter().map(|&i| self.ke[i as usize]));
+        self.v_slot.resize(ids.len(), Vec2::zeros());
+        let ke = &self.ke_slot;
+        let row = |(k, o): (usize, &mut Vec2)| {
+            let (js, blocks) = cells.slot_row(k);
+            let mut v = ke[k] + diag[k] * ke[k];
+            for (&j, b) in js.iter().zip(blocks) {
+                v += b * ke[j as usize];
             }
             *o = v;
         };
         if out.len() >= PARALLEL_MIN_GENERATORS {
-            out.par_iter_mut().enumerate().with_min_len(1024).for_each(row);
+            self.v_slot.par_iter_mut().enumerate().with_min_len(1024).for_each(row);
         } else {
-            out.iter_mut().enumerate().for_each(row);
+            self.v_slot.iter_mut().enumerate().for_each(row);
+        }
+        for (&i, v) in ids.iter().zip(&self.v_slot) {
+            out[i as usize] = *v;
         }
     }
 
@@ -228,7 +242,7 @@ impl LawSolver {
         let n = out.len();
         let dim = 2 * n;
         let fail = LawOutcome { condition_estimate: None, fell_back: true };
-        let Self { ke, rhs, work, x, lu } = self;
+        let Self { ke, rhs, work, x, lu, .. } = self;
         if !lu.assemble(cells, n) || !lu.analyse(dim) {
             return fail;
         }

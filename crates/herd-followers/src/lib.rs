@@ -8,8 +8,10 @@
 //!   ([`Homography`], closed form from projective bases, with ∂T/∂p and ∂T/∂t from the leader
 //!   velocities) and the optional continuous [`Bilinear`] map;
 //! - point location with hysteresis, outside handling and the rung-jump metric ([`DomainMaps`]);
-//! - Voronoi cells in Q̃ from a `spade` Delaunay triangulation, masses and centroids for uniform
-//!   and Gaussian-mixture densities, and the sparse block Jacobian ∂C/∂p ([`VoronoiCells`]);
+//! - the Delaunay triangulation of the generators in Q̃: bulk-loaded by `spade`, then kept and
+//!   repaired between updates with exact predicates ([`delaunay`]);
+//! - Voronoi cells from it, masses and centroids for uniform and Gaussian-mixture densities, and
+//!   the sparse block Jacobian ∂C/∂p ([`VoronoiCells`]), in parallel chunks for large N;
 //! - the coverage laws `lloyd`, `tvd-d1`, `tvd-c` (faer sparse LU) and `block-jacobi`
 //!   ([`LawSolver`]);
 //! - the stateful controller the integration crate drives ([`Coverage`]) and its scenario

@@ -96,7 +96,9 @@ pub const PARALLEL_MIN_GENERATORS: usize = 4096;
 #[derive(Debug, Default)]
 struct ChunkOut {
     cell_vertices: Vec<Vec2>,
+    /// Neighbour generator ids, and the same neighbours as slots.
     neighbour: Vec<u32>,
+    neighbour_slot: Vec<u32>,
     block: Vec<Mat2>,
     to_separate: Vec<u32>,
     massless: usize,
@@ -397,6 +399,28 @@ impl VoronoiCells {
         &self.order
     }
 
+    /// Generator id of each slot (the processing order; equal to [`Self::storage_order`]).
+    pub(crate) fn slot_ids(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// ∂C/∂p diagonal blocks by slot.
+    pub(crate) fn slot_diagonal(&self) -> &[Mat2] {
+        &self.diag_s
+    }
+
+    /// Row `k` (a slot) of ∂C/∂p: neighbour slots and blocks (empty without a Jacobian).
+    #[inline]
+    pub(crate) fn slot_row(&self, k: usize) -> (&[u32], &[Mat2]) {
+        if !self.has_jacobian {
+            return (&[], &[]);
+        }
+        let [_, _, s, l] = self.meta[k];
+        let c = &self.chunks[k / CHUNK];
+        let (s, l) = (s as usize, l as usize);
+        (&c.neighbour_slot[s..s + l], &c.block[s..s + l])
+    }
+
     /// ∂C_i/∂p_i (zero without a Jacobian or out of range).
     pub fn jacobian_diagonal(&self, i: usize) -> Mat2 {
         if self.has_jacobian { self.diag.get(i).copied().unwrap_or_else(Mat2::zeros) } else { Mat2::zeros() }
@@ -446,6 +470,7 @@ fn process_chunk(
     let (pos, tri_v, twin, ext) = (tri.positions(), tri.triangles(), tri.twins(), tri.ext_of_int());
     out.cell_vertices.clear();
     out.neighbour.clear();
+    out.neighbour_slot.clear();
     out.block.clear();
     out.to_separate.clear();
     out.massless = 0;
@@ -499,14 +524,17 @@ fn process_chunk(
         let row_start = out.neighbour.len() as u32;
         let mut d_ii = Mat2::zeros();
         let m = out.ring_to.len();
+        let cell_mass = if uniform_cell { area } else { mass };
+        // A cell of zero mass has no Jacobian rows (inv_mass is then not finite).
+        let inv_mass = if cell_mass > 0.0 { 1.0 / cell_mass } else { f64::INFINITY };
         for r in 0..m {
             let j = out.ring_to[r] as usize;
             if j >= n {
                 continue;
             }
             let (c_left, pj) = (out.ring_cc[r], pos[j]);
-            let dij = (pj - g).norm();
-            if dij <= coincident {
+            let dij2 = (pj - g).norm_squared();
+            if dij2 <= coincident * coincident {
                 out.to_separate.push(ext[i].max(ext[j]));
                 continue;
             }
@@ -515,25 +543,27 @@ fn process_chunk(
             }
             let c_right = out.ring_cc[if r == 0 { m - 1 } else { r - 1 }];
             let Some((a, b)) = clip_segment(c_right, c_left, rect) else { continue };
-            let len = (b - a).norm();
-            if len <= ridge_min {
+            let len2 = (b - a).norm_squared();
+            if len2 <= ridge_min * ridge_min {
                 continue;
             }
-            let (s_j, s_i, denom) = if uniform_cell {
+            // The moments per unit ridge length; the block is moment · ℓ / (mass · d_ij), and
+            // ℓ / d_ij = √(ℓ² / d_ij²) costs one square root per ridge.
+            let (s_j, s_i) = if uniform_cell {
                 // s(c, r) is affine in r: s(c, p_j) = s(c, p_i) − (ℓ/2)(a + b − 2c)(p_j − p_i)ᵀ.
-                let s_i = segment_moment(a, b, len, centroid, g);
-                let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * (0.5 * len);
-                (s_j, s_i, area * dij)
+                let s_i = segment_moment(a, b, 1.0, centroid, g);
+                let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * 0.5;
+                (s_j, s_i)
             } else {
                 let r = rules.expect("non-uniform cells exist only with quadrature rules");
-                let (sj, si) = segment_moment_weighted(a, b, len, centroid, pj, g, components, r);
-                (sj, si, mass * dij)
+                segment_moment_weighted(a, b, 1.0, centroid, pj, g, components, r)
             };
-            if denom.is_nan() || denom <= 0.0 {
+            let inv = (len2 / dij2).sqrt() * inv_mass;
+            if !inv.is_finite() {
                 continue;
             }
-            let inv = 1.0 / denom;
             out.neighbour.push(ext[j]);
+            out.neighbour_slot.push(j as u32);
             out.block.push(s_j * -inv);
             d_ii += s_i * inv;
         }
@@ -543,6 +573,7 @@ fn process_chunk(
     // Headroom, so that a later step with a few more cell vertices or ridges does not allocate.
     headroom(&mut out.cell_vertices);
     headroom(&mut out.neighbour);
+    headroom(&mut out.neighbour_slot);
     headroom(&mut out.block);
 }
 

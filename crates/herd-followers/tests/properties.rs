@@ -69,4 +69,48 @@ proptest! {
             }
         }
     }
+
+    #[test]
+    fn a_repaired_triangulation_gives_the_cells_of_a_fresh_one(
+        pts in prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), 3..80),
+        moves in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0), 80),
+        size in prop::sample::select(vec![1e-4, 1e-2, 0.3]),
+    ) {
+        // One value computes the first point set, then the moved one (repairing its kept
+        // triangulation); a fresh value computes the moved set from scratch.
+        let rect = Rect::new(3.0, 1.0);
+        let p0: Vec<Vec2> = pts.iter().map(|&(x, y)| Vec2::new(3.0 * x, y)).collect();
+        let p1: Vec<Vec2> = p0
+            .iter()
+            .zip(&moves)
+            .map(|(p, &(dx, dy, which))| {
+                // about a third of the points move; the rest stay put
+                let d = if which < 0.35 { Vec2::new(dx, dy) * size } else { Vec2::zeros() };
+                Vec2::new((p.x + d.x).clamp(0.0, 3.0), (p.y + d.y).clamp(0.0, 1.0))
+            })
+            .collect();
+        let mut kept = VoronoiCells::new();
+        kept.compute(&p0, rect, &Density::Uniform, true).unwrap();
+        kept.compute(&p1, rect, &Density::Uniform, true).unwrap();
+        let mut sorted: Vec<(u64, u64)> = p1.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        if sorted.len() == p1.len() {
+            // Only coincident generators (a clamp into a corner) need a rebuild.
+            prop_assert!(!kept.triangulation_stats().rebuilt, "{:?}", kept.triangulation_stats());
+        }
+        let mut fresh = VoronoiCells::new();
+        fresh.compute(&p1, rect, &Density::Uniform, true).unwrap();
+        prop_assert_eq!(kept.generators(), fresh.generators());
+        for i in 0..p1.len() {
+            // tolerance: 1e-12 of the rectangle (the same cell, vertices in another order)
+            prop_assert!((kept.areas()[i] - fresh.areas()[i]).abs() <= 1e-12 * rect.area());
+            prop_assert!((kept.centroids()[i] - fresh.centroids()[i]).norm() <= 1e-12 * rect.diagonal());
+            let mut a: Vec<usize> = kept.neighbours(i).map(|(j, _)| j).collect();
+            let mut b: Vec<usize> = fresh.neighbours(i).map(|(j, _)| j).collect();
+            a.sort_unstable();
+            b.sort_unstable();
+            prop_assert_eq!(a, b);
+        }
+    }
 }
