@@ -132,8 +132,8 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
     let mut rtfs = vec![];
     let mut walls = vec![];
     for i in 0..repeat.max(1) {
-        let report =
-            run_scenario(&loaded, &dir, RunMode::Full, &mut ()).with_context(|| format!("{}", scenario.display()))?;
+        let report = in_pool(|| run_scenario(&loaded, &dir, RunMode::Full, &mut ()))
+            .with_context(|| format!("{}", scenario.display()))?;
         let s = &report.summary;
         let rtf = s.sim_time_s / s.wall_time_s.max(1e-9);
         outln!(
@@ -178,6 +178,13 @@ impl Progress {
         });
         Self { bar, started: std::time::Instant::now() }
     }
+}
+
+/// Runs `op` on a thread of rayon's pool (the calling thread waits). The follower step's
+/// parallel loops then go through the worker's own queue: called from outside the pool, rayon
+/// would hand each of them over through its injector, which allocates (docs/ARCHITECTURE.md).
+fn in_pool<R: Send>(op: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| op())
 }
 
 impl RunObserver for Progress {
@@ -295,7 +302,8 @@ fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: 
     loaded.config.output.replay &= !no_replay;
     let dir = out.unwrap_or_else(|| loaded.default_run_dir());
     let mut progress = Progress::new(loaded.config.sim.t_max_s);
-    let report = run_scenario(&loaded, &dir, mode, &mut progress).with_context(|| format!("{}", scenario.display()))?;
+    let report = in_pool(|| run_scenario(&loaded, &dir, mode, &mut progress))
+        .with_context(|| format!("{}", scenario.display()))?;
     drop(progress);
     print_summary(&report, &dir);
     Ok(())
