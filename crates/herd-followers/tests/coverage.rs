@@ -265,3 +265,28 @@ fn the_crate_depends_on_herd_core_only() {
     }
     assert!(manifest.contains("herd-core.workspace = true"));
 }
+
+#[test]
+fn large_n_results_do_not_depend_on_the_number_of_threads() {
+    // Above PARALLEL_MIN_GENERATORS the step runs on the rayon pool in fixed chunks; one and
+    // two threads must give bit-identical commands, positions and metrics.
+    let motion = Motion { omega: 0.2, velocity: Vec2::new(0.8, -0.3), deform: 0.05, freq: 1.5 };
+    let count = herd_followers::PARALLEL_MIN_GENERATORS + 1500;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut rng = seeded_stream(9, Stream::FollowerInit);
+            let mut cov =
+                Coverage::new(&cfg(LawKind::TvdD1, count), &moving_domain(10, motion, 0.0), &mut rng).unwrap();
+            let mut e_c = Vec::new();
+            for k in 0..6 {
+                let d = moving_domain(10, motion, k as f64 * 0.005);
+                e_c.push(cov.update(&d).unwrap().metrics.e_c.to_bits());
+                cov.advance(0.005).unwrap();
+            }
+            let bits = |v: &[Vec2]| v.iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits()]).collect::<Vec<u64>>();
+            (e_c, bits(cov.positions_world()), bits(cov.velocities_world()))
+        })
+    };
+    assert!(run(1) == run(2), "one and two threads differ");
+}
