@@ -254,6 +254,9 @@ impl Triangulation {
                     flippable = Some(e);
                 }
                 e = self.twin[prev(e) as usize];
+                if e == NONE {
+                    return None; // a hull vertex (never a generator: the hull is the ghosts)
+                }
                 if e == e0 || degree > self.tri.len() {
                     break;
                 }
@@ -318,6 +321,9 @@ impl Triangulation {
             }
         };
         if let Some(h) = on_edge {
+            if self.twin[h as usize] == NONE {
+                return None; // on the hull: cannot happen inside the ghost square
+            }
             self.split_edge(h, v, [t1, t2]);
             return Some(flips + self.legalize_stack());
         }

@@ -217,12 +217,12 @@ impl LawSolver {
         let ids = cells.slot_ids();
         let diag = cells.slot_diagonal();
         self.ke_slot.clear();
-        self.ke_slot.extend(ids.iter().map(|&i| self.ke[i as usize]));
+        self.ke_slot.extend(ids.iter().map(|&i| self.ke.get(i as usize).copied().unwrap_or_else(Vec2::zeros)));
         self.v_slot.resize(ids.len(), Vec2::zeros());
         let ke = &self.ke_slot;
         let row = |(k, o): (usize, &mut Vec2)| {
             let (js, blocks) = cells.slot_row(k);
-            let mut v = ke[k] + diag[k] * ke[k];
+            let mut v = ke[k] + diag.get(k).map_or_else(Vec2::zeros, |d| d * ke[k]);
             for (&j, b) in js.iter().zip(blocks) {
                 v += b * ke[j as usize];
             }
@@ -234,7 +234,9 @@ impl LawSolver {
             self.v_slot.iter_mut().enumerate().for_each(row);
         }
         for (&i, v) in ids.iter().zip(&self.v_slot) {
-            out[i as usize] = *v;
+            if let Some(o) = out.get_mut(i as usize) {
+                *o = *v;
+            }
         }
     }
 

@@ -53,12 +53,12 @@ impl Rect {
         p.x >= 0.0 && p.x <= self.width && p.y >= 0.0 && p.y <= self.height
     }
 
-    /// `p` pulled into the open rectangle: unchanged at least `margin` (capped at a quarter of
-    /// each side) from the sides; closer or beyond, each coordinate is compressed into
-    /// `(0, margin]` from its side, continuously and strictly monotonically (a point `d` beyond
-    /// a side lands at `m² / (2m + d)`). Unlike a plain clamp, this keeps distinct points
-    /// distinct, so followers outside the domain do not become exactly collinear generators
-    /// (which would force a rebuild of the triangulation).
+    /// `p` pulled into the rectangle: unchanged at least `margin` (capped at a quarter of each
+    /// side) from the sides; closer or beyond, each coordinate is compressed into `(0, margin]`
+    /// from its side, continuously and monotonically (a point `d` beyond a side lands at
+    /// `m² / (2m + d)`). Unlike a plain clamp, this keeps distinct points distinct (up to
+    /// rounding, for points absurdly far out), so followers outside the domain do not become
+    /// exactly collinear generators (which would force a rebuild of the triangulation).
     #[inline]
     pub fn clip_open(&self, p: Vec2, margin: f64) -> Vec2 {
         let mx = margin.min(0.25 * self.width);
@@ -164,8 +164,24 @@ impl VoronoiCells {
 
     /// Computes cells, masses and centroids of `points` (which must lie in the closed
     /// rectangle) for `density`, and ∂C/∂p when `with_jacobian`. Coincident generators are
-    /// separated by a tiny deterministic offset first (see [`Self::generators`]).
+    /// separated by a tiny deterministic offset first (see [`Self::generators`]). After an
+    /// error the value holds no cells (`len() == 0`) until the next successful computation.
     pub fn compute(
+        &mut self,
+        points: &[Vec2],
+        rect: Rect,
+        density: &Density,
+        with_jacobian: bool,
+    ) -> Result<(), FollowerError> {
+        let result = self.compute_inner(points, rect, density, with_jacobian);
+        if result.is_err() {
+            self.n = 0;
+            self.has_jacobian = false;
+        }
+        result
+    }
+
+    fn compute_inner(
         &mut self,
         points: &[Vec2],
         rect: Rect,
@@ -396,17 +412,17 @@ impl VoronoiCells {
     /// Generator ids in storage order (the triangulation's Morton order): iterating rows in
     /// this order reads the neighbour blocks sequentially.
     pub fn storage_order(&self) -> &[u32] {
-        &self.order
+        self.slot_ids()
     }
 
     /// Generator id of each slot (the processing order; equal to [`Self::storage_order`]).
     pub(crate) fn slot_ids(&self) -> &[u32] {
-        &self.order
+        &self.order[..self.n.min(self.order.len())]
     }
 
-    /// ∂C/∂p diagonal blocks by slot.
+    /// ∂C/∂p diagonal blocks by slot (empty without a Jacobian).
     pub(crate) fn slot_diagonal(&self) -> &[Mat2] {
-        &self.diag_s
+        if self.has_jacobian { &self.diag_s[..self.n] } else { &[] }
     }
 
     /// Row `k` (a slot) of ∂C/∂p: neighbour slots and blocks (empty without a Jacobian).

@@ -260,3 +260,28 @@ fn grid_generators_have_no_zero_length_ridge_neighbours() {
         assert!((c - p).norm() < 1e-12);
     }
 }
+
+#[test]
+fn a_failed_computation_leaves_no_stale_cells() {
+    let rect = Rect::new(2.0, 1.0);
+    let pts: Vec<Vec2> = (0..50).map(|k| Vec2::new(0.04 * k as f64 + 0.01, 0.3 + 0.01 * (k % 7) as f64)).collect();
+    let mut vc = VoronoiCells::new();
+    vc.compute(&pts, rect, &Density::Uniform, true).unwrap();
+    assert_eq!(vc.len(), 50);
+    let mut more = pts.clone();
+    more.extend(pts.iter().map(|p| Vec2::new(p.x, p.y + 0.5)));
+    more.push(Vec2::new(3.0, 0.5)); // outside: the computation fails
+    assert!(vc.compute(&more, rect, &Density::Uniform, true).is_err());
+    assert_eq!(vc.len(), 0);
+    for i in [0, 49, 60, 100] {
+        assert!(vc.cell(i).is_empty());
+        assert_eq!(vc.neighbours(i).count(), 0);
+    }
+    assert!(vc.storage_order().is_empty());
+    // and it recovers
+    more.pop();
+    vc.compute(&more, rect, &Density::Uniform, true).unwrap();
+    assert_eq!(vc.len(), 100);
+    let total: f64 = vc.areas().iter().sum();
+    assert!((total - rect.area()).abs() < 1e-12 * rect.area());
+}
