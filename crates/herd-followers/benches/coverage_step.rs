@@ -53,10 +53,7 @@ impl Setup {
             let d = *p - self.centre;
             *p = self.centre + Vec2::new(c * d.x - s * d.y, s * d.x + c * d.y);
         }
-        let o = self.centre;
-        for (v, p) in self.velocities.iter_mut().zip(&self.positions) {
-            *v = Vec2::new(-(p.y - o.y), p.x - o.x) * OMEGA_RAD_S;
-        }
+        self.set_velocities();
     }
     fn view(&self) -> DomainView<'_> {
         DomainView {

@@ -5,7 +5,7 @@ use crate::density::Density;
 use crate::error::FollowerError;
 use crate::laws::{LawOutcome, LawSolver};
 use crate::location::DomainMaps;
-use crate::voronoi::{PARALLEL_MIN_GENERATORS, VoronoiCells};
+use crate::voronoi::{VoronoiCells, min_split};
 use herd_core::{LeaderDomain, Vec2};
 use rand::Rng;
 use rayon::prelude::*;
@@ -13,7 +13,7 @@ use rayon::prelude::*;
 /// Generators are clipped this fraction of ℓ inside the open rectangle.
 pub const CLIP_MARGIN_FRACTION: f64 = 1e-9;
 const NO_MESH: u32 = u32::MAX;
-/// Followers per rayon task of the per-follower loops (from [`PARALLEL_MIN_GENERATORS`] on).
+/// Followers per rayon task of the per-follower loops (from [`crate::PARALLEL_MIN_GENERATORS`] on).
 const PAR_LEN: usize = 1024;
 
 /// One follower as the recorder sees it.
@@ -256,28 +256,17 @@ impl Coverage {
             *v = w;
             saturated
         };
-        let saturated: usize = if self.positions.len() >= PARALLEL_MIN_GENERATORS {
-            self.velocities
-                .par_iter_mut()
-                .zip(&self.locations)
-                .zip(&self.p_virtual)
-                .zip(&self.v_virtual)
-                .zip(generators)
-                .zip(&self.offsets)
-                .with_min_len(PAR_LEN)
-                .map(map_back)
-                .sum()
-        } else {
-            self.velocities
-                .iter_mut()
-                .zip(&self.locations)
-                .zip(&self.p_virtual)
-                .zip(&self.v_virtual)
-                .zip(generators)
-                .zip(&self.offsets)
-                .map(map_back)
-                .sum()
-        };
+        let saturated: usize = self
+            .velocities
+            .par_iter_mut()
+            .zip(&self.locations)
+            .zip(&self.p_virtual)
+            .zip(&self.v_virtual)
+            .zip(generators)
+            .zip(&self.offsets)
+            .with_min_len(min_split(self.positions.len(), PAR_LEN))
+            .map(map_back)
+            .sum();
         self.report = StepReport { metrics: self.metrics(outside), law, saturated };
         Ok(&self.report)
     }
@@ -363,28 +352,16 @@ impl Coverage {
             *g = rect.clip_open(loc.p_virtual, margin);
             usize::from(!loc.inside)
         };
-        if n >= PARALLEL_MIN_GENERATORS {
-            self.positions
-                .par_iter()
-                .zip(state.par_iter_mut())
-                .zip(self.locations.par_iter_mut())
-                .zip(self.p_virtual.par_iter_mut())
-                .zip(self.offsets.par_iter_mut())
-                .zip(self.generators.par_iter_mut())
-                .with_min_len(PAR_LEN)
-                .map(locate)
-                .sum()
-        } else {
-            self.positions
-                .iter()
-                .zip(state.iter_mut())
-                .zip(self.locations.iter_mut())
-                .zip(self.p_virtual.iter_mut())
-                .zip(self.offsets.iter_mut())
-                .zip(self.generators.iter_mut())
-                .map(locate)
-                .sum()
-        }
+        self.positions
+            .par_iter()
+            .zip(state.par_iter_mut())
+            .zip(self.locations.par_iter_mut())
+            .zip(self.p_virtual.par_iter_mut())
+            .zip(self.offsets.par_iter_mut())
+            .zip(self.generators.par_iter_mut())
+            .with_min_len(min_split(n, PAR_LEN))
+            .map(locate)
+            .sum()
     }
 }
 

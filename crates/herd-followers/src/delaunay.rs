@@ -24,7 +24,7 @@
 //! reused; a repair allocates nothing once warm.
 
 use crate::error::FollowerError;
-use crate::voronoi::Rect;
+use crate::voronoi::{Rect, min_split};
 use herd_core::Vec2;
 use rayon::prelude::*;
 use robust::{Coord, incircle, orient2d};
@@ -439,10 +439,6 @@ impl Triangulation {
         Ok(Update::Ready)
     }
 
-    fn parallel(&self) -> bool {
-        self.n >= crate::voronoi::PARALLEL_MIN_GENERATORS
-    }
-
     /// True when every triangle is strictly counter-clockwise (exact predicate).
     fn all_ccw(&self) -> bool {
         let pos = &self.pos;
@@ -452,7 +448,7 @@ impl Triangulation {
                 orient2d(a, b, c) > 0.0
             })
         };
-        if self.parallel() { self.tri.par_chunks(3 * SCAN_CHUNK).all(ccw) } else { ccw(&self.tri) }
+        self.tri.par_chunks(3 * SCAN_CHUNK).with_min_len(min_split(self.n, 1)).all(ccw)
     }
 
     /// Lawson flips until every edge is locally Delaunay; returns the number of flips. The
@@ -474,11 +470,7 @@ impl Triangulation {
                 }
             }
         };
-        if self.parallel() {
-            candidates.par_iter_mut().enumerate().for_each(scan);
-        } else {
-            candidates.iter_mut().enumerate().for_each(scan);
-        }
+        candidates.par_iter_mut().enumerate().with_min_len(min_split(self.n, 1)).for_each(scan);
         let mut flips = 0;
         for found in &mut candidates {
             for &e in found.iter() {

@@ -18,7 +18,7 @@
 //! * `block-jacobi`: `p̃̇_i = (I − J_ii)⁻¹ K e_i` (Lloyd for a block with |det| < 1e-12).
 
 use crate::config::LawKind;
-use crate::voronoi::{PARALLEL_MIN_GENERATORS, VoronoiCells};
+use crate::voronoi::{VoronoiCells, min_split};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -228,11 +228,7 @@ impl LawSolver {
             }
             *o = v;
         };
-        if out.len() >= PARALLEL_MIN_GENERATORS {
-            self.v_slot.par_iter_mut().enumerate().with_min_len(1024).for_each(row);
-        } else {
-            self.v_slot.iter_mut().enumerate().for_each(row);
-        }
+        self.v_slot.par_iter_mut().enumerate().with_min_len(min_split(out.len(), 1024)).for_each(row);
         for (&i, v) in ids.iter().zip(&self.v_slot) {
             if let Some(o) = out.get_mut(i as usize) {
                 *o = *v;

@@ -89,8 +89,16 @@ pub const RIDGE_FRACTION: f64 = 1e-12;
 const MAX_SEPARATION_ROUNDS: usize = 8;
 /// Generators per work chunk of the cell pass (fixed, so results never depend on threads).
 const CHUNK: usize = 512;
-/// From this many generators on, the cell pass runs on the rayon pool.
+/// From this many generators on, the per-generator loops run on the rayon pool.
 pub const PARALLEL_MIN_GENERATORS: usize = 4096;
+
+/// The smallest piece rayon may split a loop over the work of `n` generators into: `grain`
+/// items from [`PARALLEL_MIN_GENERATORS`] on; otherwise nothing is split and the loop runs on
+/// the calling thread without handing work to the pool.
+#[inline]
+pub(crate) fn min_split(n: usize, grain: usize) -> usize {
+    if n >= PARALLEL_MIN_GENERATORS { grain } else { usize::MAX }
+}
 
 /// The cells, neighbours and Jacobian blocks of one chunk of generators.
 #[derive(Debug, Default)]
@@ -125,10 +133,6 @@ pub struct VoronoiCells {
     /// Per internal vertex (slot), inside its chunk: [cell start, cell length, row start, row
     /// length].
     meta: Vec<[u32; 4]>,
-    /// Generator ids in processing (slot) order: the triangulation's Morton order.
-    order: Vec<u32>,
-    /// Slot of each generator id.
-    slot: Vec<u32>,
     // per-slot results of the cell pass, scattered to the per-id arrays afterwards
     area_s: Vec<f64>,
     mass_s: Vec<f64>,
@@ -246,7 +250,6 @@ impl VoronoiCells {
     /// were found, so the caller separates them and retries.
     fn process(&mut self, rect: Rect, density: &Density, with_jacobian: bool) -> bool {
         let n = self.n;
-        let parallel = n >= PARALLEL_MIN_GENERATORS;
         // Voronoi vertices: the triangles' circumcentres.
         let (pos, tri) = (self.tri.positions(), self.tri.triangles());
         let faces = tri.len() / 3;
@@ -258,20 +261,12 @@ impl VoronoiCells {
                 *cc = circumcenter(a, b, c);
             }
         };
-        if parallel {
-            self.circumcenter.par_chunks_mut(4 * CHUNK).enumerate().for_each(circumcentres);
-        } else {
-            self.circumcenter.chunks_mut(4 * CHUNK).enumerate().for_each(circumcentres);
-        }
+        self.circumcenter.par_chunks_mut(4 * CHUNK).enumerate().with_min_len(min_split(n, 1)).for_each(circumcentres);
         resize(&mut self.area_s, n, 0.0);
         resize(&mut self.mass_s, n, 0.0);
         resize(&mut self.centroid_s, n, Vec2::zeros());
         resize(&mut self.meta, n, [0; 4]);
         resize(&mut self.diag_s, n, Mat2::zeros());
-        self.order.clear();
-        self.order.extend_from_slice(self.tri.ext_of_int());
-        self.slot.clear();
-        self.slot.extend_from_slice(self.tri.int_of_ext());
         let chunk_count = n.div_ceil(CHUNK);
         self.chunks.resize_with(chunk_count, ChunkOut::default);
         let (components, rules) = match density {
@@ -290,31 +285,21 @@ impl VoronoiCells {
         let work = |(ci, ((((out, area), mass), centroid), (diag, meta))): Item<'_>| {
             process_chunk(&input, ci * CHUNK, out, area, mass, centroid, diag, meta);
         };
-        if parallel {
-            self.chunks
-                .par_iter_mut()
-                .zip(self.area_s.par_chunks_mut(CHUNK))
-                .zip(self.mass_s.par_chunks_mut(CHUNK))
-                .zip(self.centroid_s.par_chunks_mut(CHUNK))
-                .zip(self.diag_s.par_chunks_mut(CHUNK).zip(self.meta.par_chunks_mut(CHUNK)))
-                .enumerate()
-                .for_each(work);
-        } else {
-            self.chunks
-                .iter_mut()
-                .zip(self.area_s.chunks_mut(CHUNK))
-                .zip(self.mass_s.chunks_mut(CHUNK))
-                .zip(self.centroid_s.chunks_mut(CHUNK))
-                .zip(self.diag_s.chunks_mut(CHUNK).zip(self.meta.chunks_mut(CHUNK)))
-                .enumerate()
-                .for_each(work);
-        }
+        self.chunks
+            .par_iter_mut()
+            .zip(self.area_s.par_chunks_mut(CHUNK))
+            .zip(self.mass_s.par_chunks_mut(CHUNK))
+            .zip(self.centroid_s.par_chunks_mut(CHUNK))
+            .zip(self.diag_s.par_chunks_mut(CHUNK).zip(self.meta.par_chunks_mut(CHUNK)))
+            .enumerate()
+            .with_min_len(min_split(n, 1))
+            .for_each(work);
         // Back to generator ids.
         resize(&mut self.area, n, 0.0);
         resize(&mut self.mass, n, 0.0);
         resize(&mut self.centroid, n, Vec2::zeros());
         resize(&mut self.diag, n, Mat2::zeros());
-        for (k, &i) in self.order.iter().enumerate() {
+        for (k, &i) in self.tri.ext_of_int().iter().enumerate() {
             let i = i as usize;
             self.area[i] = self.area_s[k];
             self.mass[i] = self.mass_s[k];
@@ -385,7 +370,7 @@ impl VoronoiCells {
         if i >= self.n {
             return &[];
         }
-        let k = self.slot[i] as usize;
+        let k = self.tri.int_of_ext()[i] as usize;
         let [s, l, _, _] = self.meta[k];
         &self.chunks[k / CHUNK].cell_vertices[s as usize..(s + l) as usize]
     }
@@ -398,7 +383,7 @@ impl VoronoiCells {
     /// The Voronoi neighbours of `i` (ridge of positive length) with the blocks ∂C_i/∂p_j,
     /// counter-clockwise. Empty without a Jacobian.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, &Mat2)> + '_ {
-        let k = if i < self.n { self.slot[i] as usize } else { 0 };
+        let k = if i < self.n { self.tri.int_of_ext()[i] as usize } else { 0 };
         let (s, l) =
             if i < self.n && self.has_jacobian { (self.meta[k][2] as usize, self.meta[k][3] as usize) } else { (0, 0) };
         let chunk = self.chunks.get(k / CHUNK);
@@ -417,7 +402,8 @@ impl VoronoiCells {
 
     /// Generator id of each slot (the processing order; equal to [`Self::storage_order`]).
     pub(crate) fn slot_ids(&self) -> &[u32] {
-        &self.order[..self.n.min(self.order.len())]
+        let order = self.tri.ext_of_int();
+        &order[..self.n.min(order.len())]
     }
 
     /// ∂C/∂p diagonal blocks by slot (empty without a Jacobian).

@@ -61,6 +61,10 @@ fn main() {
 
 fn warm_coverage_steps_allocate_nothing() {
     let _profiler = dhat::Profiler::builder().testing().build();
+    // Small loops run on the calling thread, but rayon still starts its global pool the first
+    // time one asks for the thread count; start it (and let every worker run once) before
+    // anything is measured.
+    rayon::broadcast(|_| ());
     let gaussian = DensityConfig {
         kind: DensityKind::GaussianMixture,
         components: vec![GaussianComponentConfig { mean: [3.0, 0.5], sigma: 0.4, weight: 1.0 }],

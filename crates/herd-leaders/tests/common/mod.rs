@@ -39,6 +39,27 @@ pub fn still_reference(p: Vec2, tau: Vec2) -> ReferenceSample {
     }
 }
 
+/// Circles on both sides of the x axis, like `scenarios/paper.toml`, within sensing range of
+/// the ladder's rails (the leader-step benchmark and the allocation test).
+pub fn paper_like_world() -> World {
+    World::new(
+        Aabb2::new(v(-600.0, -10.0), v(60.0, 10.0)),
+        vec![
+            circle(3.0, 1.9, 0.8),
+            circle(6.5, -1.7, 0.7),
+            circle(10.0, 2.0, 0.9),
+            circle(13.5, -1.8, 0.6),
+            circle(17.0, 1.8, 0.6),
+        ],
+    )
+    .unwrap()
+}
+
+/// A gently bent 40 m reference through `paper_like_world`.
+pub fn paper_like_reference() -> ReferenceTrajectory {
+    ReferenceTrajectory::new(ReferencePath::through(&[v(0.0, 0.0), v(10.0, 0.3), v(40.0, 0.0)]).unwrap(), 1.0, 2.0)
+}
+
 pub fn straight(length: f64) -> ReferenceTrajectory {
     ReferenceTrajectory::new(ReferencePath::through(&[v(0.0, 0.0), v(length, 0.0)]).unwrap(), 1.0, 2.0)
 }
