@@ -175,20 +175,22 @@ impl Triangulation {
         self.old.extend_from_slice(&self.pos[..n]);
         self.pos[..n].copy_from_slice(target);
         self.held.clear();
-        let mut relocated = 0;
-        loop {
-            let before = self.held.len();
-            self.collect_inverted();
-            if self.held.len() == before {
-                break;
-            }
-            if self.held.len() > MAX_RELOCATED {
-                self.valid = false;
-                return false;
-            }
-            for k in before..self.held.len() {
-                let v = self.held[k] as usize;
-                self.pos[v] = self.old[v];
+        // The common case, checked by the (parallel) scan: nothing turned over.
+        if !self.all_ccw() {
+            loop {
+                let before = self.held.len();
+                self.collect_inverted();
+                if self.held.len() == before {
+                    break;
+                }
+                if self.held.len() > MAX_RELOCATED {
+                    self.valid = false;
+                    return false;
+                }
+                for k in before..self.held.len() {
+                    let v = self.held[k] as usize;
+                    self.pos[v] = self.old[v];
+                }
             }
         }
         let mut flips = self.legalize_all();
@@ -202,11 +204,10 @@ impl Triangulation {
                     return false;
                 }
             }
-            relocated += 1;
         }
+        self.stats = TriangulationStats { rebuilt: false, flips, relocated: held.len() };
         held.clear();
         self.held = held;
-        self.stats = TriangulationStats { rebuilt: false, flips, relocated };
         self.repairs += 1;
         true
     }

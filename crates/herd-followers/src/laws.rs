@@ -296,11 +296,9 @@ fn condition_2(
     rhs.extend_from_slice(x);
     let mut lambda_inv = 0.0f64;
     for _ in 0..ITERATIONS {
-        let nrm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(nrm > 0.0 && nrm.is_finite()) {
+        if !normalise(rhs) {
             break;
         }
-        rhs.iter_mut().for_each(|v| *v /= nrm);
         lu.solve_transpose_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, 1), par, stack);
         lambda_inv = lambda_inv.max(rhs.iter().map(|v| v * v).sum::<f64>());
         lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, 1), par, stack);
@@ -310,16 +308,24 @@ fn condition_2(
     rhs.extend((0..dim).map(|k| 1.0 + 0.1 * ((k * 7919) % 13) as f64));
     let mut sigma_max2 = 0.0f64;
     for _ in 0..ITERATIONS {
-        let nrm = rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(nrm > 0.0 && nrm.is_finite()) {
+        if !normalise(rhs) {
             break;
         }
-        rhs.iter_mut().for_each(|v| *v /= nrm);
         apply_a(cells, rhs, work, false);
         sigma_max2 = sigma_max2.max(work.iter().map(|v| v * v).sum::<f64>());
         apply_a(cells, work, rhs, true);
     }
     if lambda_inv.is_finite() { (sigma_max2 * lambda_inv).sqrt() } else { f64::INFINITY }
+}
+
+/// Scales `v` to unit 2-norm; false (and `v` unchanged) when its norm is zero or not finite.
+fn normalise(v: &mut [f64]) -> bool {
+    let nrm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(nrm > 0.0 && nrm.is_finite()) {
+        return false;
+    }
+    v.iter_mut().for_each(|x| *x /= nrm);
+    true
 }
 
 /// `out = A x` (or `Aᵀ x`) for A = I − ∂C/∂p, stacked (u, v) per generator.

@@ -5,8 +5,8 @@
 //! would allocate alongside the measured steps.
 mod common;
 
-use herd_core::{Pose2, Vec2};
 use herd_core::rng::{Stream, seeded_stream};
+use herd_core::{Pose2, Vec2};
 use herd_leaders::{IntegratorKind, LeaderNetwork, LeadersConfig};
 
 #[global_allocator]
