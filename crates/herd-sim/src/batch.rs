@@ -656,14 +656,7 @@ pub fn read_outcome(dir: &Path, id: &str) -> RunOutcome {
 }
 
 fn failure_kind(e: &SimError) -> &'static str {
-    match e {
-        SimError::Plan(_) => "plan",
-        SimError::Output(_) => "output",
-        SimError::Render(_) => "render",
-        SimError::Leaders(_) => "leaders",
-        SimError::Followers(_) => "followers",
-        SimError::Invalid(_) => "invalid",
-    }
+    e.kind()
 }
 
 /// Runs one run into a cleared folder; a failure is recorded in `failure.json`.

@@ -4,9 +4,33 @@
 //!
 //! - scenario files ([`scenario`]): the schema of every section, parsed once, resolved once,
 //!   validated once, with errors that name the file, the key and the line;
-//! - the commands a user runs: plan a reference path ([`plan`]), run layers 1–2 alone, run the
-//!   whole scheme (the run loop, stop conditions, metrics, recorder);
-//! - output files, written atomically ([`output`]).
+//! - the [`Simulation`]: the whole scheme as a value that is built from a scenario (with a
+//!   caller's planner, world model and sinks if given), stepped, observed and finished;
+//!   `herd run`, `herd leaders`, `herd bench` and `herd batch` all drive it;
+//! - typed run outcomes ([`Outcome`], [`Divergence`]) and `summary.json` ([`summary`]);
+//! - output sinks ([`sink`]): the CSV files, the figures and replay, and the caller's own;
+//! - the seam for a world that changes between steps ([`world`]);
+//! - batches of runs ([`batch`]) and output files written atomically ([`output`]).
+//!
+//! ```
+//! use herd_sim::{Simulation, parse_scenario};
+//! let text = r#"
+//!     [world]
+//!     bounds = [[-2.0, -3.0], [14.0, 3.0]]
+//!     [start]
+//!     position = [0.0, 0.0]
+//!     [goal]
+//!     position = [10.0, 0.0]
+//!     [followers]
+//!     count = 6
+//! "#;
+//! let scenario = parse_scenario(text, "doc.toml".as_ref()).unwrap();
+//! let mut sim = Simulation::new(scenario).unwrap();
+//! sim.run_until(1.0).unwrap();
+//! assert_eq!(sim.steps(), 1000);
+//! assert_eq!(sim.follower_positions().len(), 6);
+//! assert!(sim.latest_metrics().coverage_error.is_some());
+//! ```
 //!
 //! ## Boundaries
 //! The layers meet only through `herd-core`'s seams: `PathPlanner` → `ReferenceTrajectory`,
@@ -17,19 +41,30 @@
 
 pub mod batch;
 mod docindex;
+pub mod format;
+pub mod metrics;
+pub mod outcome;
 pub mod output;
 pub mod plan;
 pub mod run;
 pub mod scenario;
+pub mod simulation;
+pub mod sink;
 pub mod summary;
+pub mod world;
 
 pub use batch::{BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, merge_batch, run_batch};
+pub use metrics::MetricsRow;
+pub use outcome::{Divergence, Outcome};
 pub use output::OutputError;
 pub use run::{RunMode, RunObserver, RunReport, run_scenario};
 pub use scenario::{
     LoadedScenario, Location, OutputConfig, Scenario, ScenarioError, SimConfig, load_scenario, parse_scenario,
 };
+pub use simulation::{Simulation, SimulationBuilder};
+pub use sink::{Sink, SinkError};
 pub use summary::{RunStatus, RunSummary, SummaryMetrics};
+pub use world::{StaticWorld, WorldModel};
 
 /// Why a command failed after its scenario loaded.
 #[derive(Debug, thiserror::Error)]
@@ -40,9 +75,17 @@ pub enum SimError {
     /// An output file could not be written.
     #[error("writing output: {0}")]
     Output(#[from] OutputError),
+    /// A sink failed.
+    #[error("writing output ({sink}): {source}")]
+    Sink {
+        /// The sink's name.
+        sink: String,
+        /// What it failed with.
+        source: SinkError,
+    },
     /// A figure could not be drawn.
     #[error("rendering: {0}")]
-    Render(String),
+    Render(#[from] herd_render::RenderError),
     /// The leader layer failed outside of a divergence (which ends a run, not an error).
     #[error("leaders: {0}")]
     Leaders(#[from] herd_leaders::LeaderError),
@@ -52,4 +95,34 @@ pub enum SimError {
     /// A layer rejected the scenario's values (key path absolute).
     #[error("key `{}`: {}", .0.key, .0.message)]
     Invalid(herd_core::InvalidKey),
+    /// [`Simulation::step`] after the run ended.
+    #[error("the run has already ended ({}) at t = {t_s} s", status.as_str())]
+    Ended {
+        /// How it ended.
+        status: RunStatus,
+        /// When.
+        t_s: f64,
+    },
+    /// [`Simulation::finish`] before the run ended.
+    #[error("the run has not ended yet (t = {t_s} s); step it to the end first")]
+    NotEnded {
+        /// Simulated time reached.
+        t_s: f64,
+    },
+}
+
+impl SimError {
+    /// A one-word class of the error (`batch.csv`'s failure kinds): `plan`, `output`,
+    /// `render`, `leaders`, `followers`, `invalid` or `usage`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SimError::Plan(_) => "plan",
+            SimError::Output(_) | SimError::Sink { .. } => "output",
+            SimError::Render(_) => "render",
+            SimError::Leaders(_) => "leaders",
+            SimError::Followers(_) => "followers",
+            SimError::Invalid(_) => "invalid",
+            SimError::Ended { .. } | SimError::NotEnded { .. } => "usage",
+        }
+    }
 }

@@ -2,6 +2,7 @@
 //! and renamed when complete, so a failed or killed run never leaves half a file under the
 //! real name, and an existing file is replaced only by a complete one.
 
+pub(crate) use crate::format::shortest as fmt_f64;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -101,11 +102,6 @@ impl Drop for AtomicFile {
             let _ = fs::remove_file(&self.tmp_path);
         }
     }
-}
-
-/// Formats a float for CSV: shortest representation that round-trips (deterministic).
-pub fn fmt_f64(x: f64) -> String {
-    if x == 0.0 { "0".to_owned() } else { format!("{x}") }
 }
 
 #[cfg(test)]

@@ -1,28 +1,34 @@
-//! `herd plan`: layer 1 alone — the reference path, written as `path.csv` and `path.svg`.
+//! Layer 1 as the integration crate uses it: plan the reference with the scenario's planner
+//! (or a caller's), write `path.csv`, and `herd plan` (`path.csv` and `path.svg` alone).
 
-use crate::output::{ensure_dir, fmt_f64, write_atomic, write_atomic_with};
+use crate::format::shortest;
+use crate::output::{ensure_dir, write_atomic, write_atomic_with};
+use crate::sink::names;
 use crate::{LoadedScenario, SimError};
-use herd_core::ReferencePath;
+use herd_core::{PathPlanner, ReferencePath};
 use herd_planner::{PlannedReference, plan_reference};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-/// Spacing of the points in `path.csv`, metres (the issue asks for ≤ 0.05 m).
+/// Spacing of the points in `path.csv`, metres (at most 0.05 m).
 pub const PATH_CSV_SPACING_M: f64 = 0.05;
 
-/// Plans the scenario's reference path with the planner named by `planner.kind`.
-pub fn plan(scenario: &LoadedScenario) -> Result<PlannedReference, SimError> {
-    Ok(plan_reference(&scenario.config.planner, &scenario.world, scenario.start.position, scenario.goal)?)
+/// Plans the scenario's reference path: with `planner` when given, else with the planner
+/// registered under `planner.kind`; then the shared shortcut, smoothing and time law.
+pub fn plan(scenario: &LoadedScenario, planner: Option<&dyn PathPlanner>) -> Result<PlannedReference, SimError> {
+    let (cfg, world, start, goal) = (&scenario.config.planner, &scenario.world, scenario.start.position, scenario.goal);
+    Ok(match planner {
+        Some(p) => plan_reference_with(p, cfg, world, start, goal)?,
+        None => plan_reference(cfg, world, start, goal)?,
+    })
 }
 
-/// Writes `path.csv` (`s,x,y`, arc length and points of the smoothed path).
-pub fn write_path_csv(path: &ReferencePath, file: &Path) -> Result<(), SimError> {
-    write_atomic_with(file, |w| {
-        writeln!(w, "s,x,y")?;
-        for (s, p) in path.sample(PATH_CSV_SPACING_M) {
-            writeln!(w, "{},{},{}", fmt_f64(s), fmt_f64(p.x), fmt_f64(p.y))?;
-        }
-        Ok(())
-    })?;
+/// Writes `path.csv` (`s,x,y`: arc length and points of the smoothed path) into `w`.
+pub fn write_path_csv(path: &ReferencePath, w: &mut dyn Write) -> io::Result<()> {
+    writeln!(w, "s,x,y")?;
+    for (s, p) in path.sample(PATH_CSV_SPACING_M) {
+        writeln!(w, "{},{},{}", shortest(s), shortest(p.x), shortest(p.y))?;
+    }
     Ok(())
 }
 
@@ -50,13 +56,31 @@ pub struct PlanReport {
 
 /// `herd plan`: plans and writes `path.csv` and `path.svg` into `out_dir`.
 pub fn run_plan(scenario: &LoadedScenario, out_dir: &Path) -> Result<PlanReport, SimError> {
-    let planned = plan(scenario)?;
+    let planned = plan(scenario, None)?;
     ensure_dir(out_dir)?;
-    let csv = out_dir.join("path.csv");
-    write_path_csv(planned.trajectory.path(), &csv)?;
-    let svg = out_dir.join("path.svg");
-    let drawing = herd_render::render_path_svg(&scene(scenario, planned.trajectory.path()), &planned.grid_path)
-        .map_err(|e| SimError::Render(e.to_string()))?;
+    let csv = out_dir.join(names::PATH_CSV);
+    write_atomic_with(&csv, |w| write_path_csv(planned.trajectory.path(), w))?;
+    let svg = out_dir.join(names::PATH_SVG);
+    let drawing = herd_render::render_path_svg(&scene(scenario, planned.trajectory.path()), &planned.grid_path)?;
     write_atomic(&svg, drawing.as_bytes())?;
     Ok(PlanReport { planned, files: vec![csv, svg] })
+}
+
+// TEMP until herd-planner has it.
+fn plan_reference_with(
+    planner: &dyn PathPlanner,
+    cfg: &herd_planner::PlannerConfig,
+    world: &herd_core::World,
+    start: herd_core::Vec2,
+    goal: herd_core::Vec2,
+) -> Result<PlannedReference, herd_core::PlanError> {
+    let problem = herd_core::PlanningProblem { world, start, goal, clearance_m: cfg.clearance_m };
+    let grid_path = planner.plan(&problem)?;
+    let smoothed = herd_planner::smooth(cfg, world, &grid_path)?;
+    Ok(PlannedReference {
+        grid_path,
+        waypoints: smoothed.waypoints,
+        trajectory: herd_core::ReferenceTrajectory::new(smoothed.path, cfg.speed_mps, cfg.ramp_time_s),
+        min_clearance_m: smoothed.min_clearance_m,
+    })
 }

@@ -73,12 +73,22 @@ pub struct OutputConfig {
     pub figures: bool,
     /// Write `replay.html`. Default true.
     pub replay: bool,
+    /// Write `followers.csv` (false: no per-follower rows, e.g. for large sweeps; metrics,
+    /// figures and the replay still see the followers). Default true. The resolved scenario
+    /// writes this key only when it is false, so that resolved files, and the batch run ids
+    /// hashed from them, stay those of the runs made before the key existed.
+    #[serde(skip_serializing_if = "is_true")]
+    pub followers: bool,
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        Self { dir: PathBuf::from("out"), every_s: 0.05, figures: true, replay: true }
+        Self { dir: PathBuf::from("out"), every_s: 0.05, figures: true, replay: true, followers: true }
     }
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 impl OutputConfig {

@@ -1,0 +1,575 @@
+//! [`Simulation`]: the whole scheme as a value that can be stepped, observed and extended.
+//!
+//! Built from a loaded scenario by a [`SimulationBuilder`] (optionally with a caller's
+//! planner, world model and output sinks), it plans the reference, builds the leader network
+//! and the followers, evaluates t = 0, and then advances one integration step per
+//! [`Simulation::step`]. Each step, data flows one way (STYLE pattern 6):
+//!
+//! world model → Γ(t) → leader step → divergence checks → follower advance (and, every
+//! `followers.update_period_s`, a coverage update at the new leader state) → at recorded
+//! times, metrics and every sink → stop conditions.
+//!
+//! The leaders use semi-implicit Euler (or RK4); the followers integrate their held world
+//! velocity with explicit Euler and recompute it from the newest leader state every coverage
+//! period (zero-order hold, docs/MATH.md §7). `herd run`, `herd leaders`, `herd bench` and
+//! `herd batch` all drive this type; nothing else loops over steps.
+//!
+//! ```no_run
+//! use herd_sim::{Simulation, load_scenario};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let scenario = load_scenario("scenarios/paper.toml".as_ref())?;
+//! let mut sim = Simulation::builder(scenario).build()?;
+//! while !sim.is_finished() {
+//!     sim.step()?;
+//! }
+//! println!("{} at t = {} s", sim.outcome().unwrap(), sim.time_s());
+//! # Ok(()) }
+//! ```
+
+use crate::metrics::{MetricsRow, MetricsTally};
+use crate::outcome::{Divergence, Outcome};
+use crate::output::{ensure_dir, write_atomic};
+use crate::plan::plan;
+use crate::run::{RunMode, RunObserver, RunReport};
+use crate::sink::{FollowerFrame, Frame, RunEnd, RunStart, Sink, names, standard_sinks};
+use crate::summary::RunSummary;
+use crate::world::{StaticWorld, WorldModel};
+use crate::{LoadedScenario, SimError};
+use herd_core::rng::{Stream, seeded_stream};
+use herd_core::{InvalidKey, LeaderDomain, Mesh, PathPlanner, ReferenceSample, ReferenceTrajectory, Vec2, World};
+use herd_followers::{Coverage, FollowerError, FollowerLocation};
+use herd_leaders::{LeaderError, LeaderNetwork};
+use herd_planner::PlannedReference;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Number of steps between two progress callbacks of [`Simulation::run_until_observed`].
+pub const PROGRESS_EVERY_STEPS: u64 = 250;
+
+/// Builds a [`Simulation`]; every part not given takes the scenario's.
+#[must_use]
+pub struct SimulationBuilder {
+    scenario: LoadedScenario,
+    mode: RunMode,
+    planner: Option<Box<dyn PathPlanner>>,
+    world: Option<Box<dyn WorldModel>>,
+    out_dir: Option<PathBuf>,
+    sinks: Vec<Box<dyn Sink>>,
+}
+
+impl std::fmt::Debug for SimulationBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimulationBuilder")
+            .field("scenario", &self.scenario.config.name)
+            .field("mode", &self.mode)
+            .field("planner", &self.planner)
+            .field("out_dir", &self.out_dir)
+            .field("sinks", &self.sinks.iter().map(|s| s.name().to_owned()).collect::<Vec<_>>())
+            .finish_non_exhaustive()
+    }
+}
+
+impl SimulationBuilder {
+    /// Which layers run (default: all three).
+    pub fn mode(mut self, mode: RunMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// Plans with this planner instead of the one `planner.kind` names. The resolved
+    /// scenario (`scenario.toml`) then records `planner.kind = planner.kind()`.
+    pub fn planner(mut self, planner: Box<dyn PathPlanner>) -> Self {
+        self.planner = Some(planner);
+        self
+    }
+
+    /// Runs in this world model instead of the scenario's static `[world]`.
+    pub fn world_model(mut self, world: Box<dyn WorldModel>) -> Self {
+        self.world = Some(world);
+        self
+    }
+
+    /// Writes the standard outputs ([`standard_sinks`]) and `summary.json` into `dir`.
+    pub fn output_dir(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.out_dir = Some(dir.into());
+        self
+    }
+
+    /// Adds a sink; sinks are called in the order added, after the standard ones.
+    pub fn sink(mut self, sink: Box<dyn Sink>) -> Self {
+        self.sinks.push(sink);
+        self
+    }
+
+    /// Plans, builds both layers, evaluates and records t = 0.
+    ///
+    /// Fails on invalid input ([`SimError::Invalid`]: a time step above the stability limit,
+    /// a rejected initial state), planning failures and outputs that cannot be opened. A
+    /// coverage update that fails at t = 0 is not an error: the run ends at once, diverged.
+    pub fn build(self) -> Result<Simulation, SimError> {
+        let started = Instant::now();
+        let SimulationBuilder { mut scenario, mode, planner, world, out_dir, sinks: extra } = self;
+        let planned = plan(&scenario, planner.as_deref())?;
+        if let Some(p) = &planner {
+            scenario.config.planner.kind = p.kind().to_owned();
+        }
+        let cfg = &scenario.config;
+        let (seed, dt_s) = (cfg.sim.seed, cfg.sim.dt_s);
+        let network = LeaderNetwork::new(&cfg.leaders, scenario.start, &mut seeded_stream(seed, Stream::LeaderInit))
+            .map_err(leader_error)?;
+        network.check_time_step(dt_s).map_err(leader_error)?;
+        let coverage = match mode {
+            RunMode::Full => Some(
+                Coverage::new(&cfg.followers, &network, &mut seeded_stream(seed, Stream::FollowerInit))
+                    .map_err(follower_error)?,
+            ),
+            RunMode::LeadersOnly => None,
+        };
+        let mut sinks = Vec::new();
+        if let Some(dir) = &out_dir {
+            ensure_dir(dir)?;
+            sinks = standard_sinks(&scenario, mode, dir);
+        }
+        sinks.extend(extra);
+        let world = world.unwrap_or_else(|| Box::new(StaticWorld(scenario.world.clone())));
+        let max_steps = (cfg.sim.t_max_s / dt_s - 1e-9).ceil().max(1.0) as u64;
+        let record_every = to_steps(cfg.output.every_s, dt_s);
+        let update_every = to_steps(cfg.followers.update_period_s, dt_s);
+        let tally = MetricsTally::new(network.monitor());
+        let mut sim = Simulation {
+            scenario,
+            planned,
+            mode,
+            world,
+            network,
+            coverage,
+            sinks,
+            out_dir,
+            dt_s,
+            max_steps,
+            record_every,
+            update_every,
+            step: 0,
+            tally,
+            outcome: None,
+            busy: Duration::ZERO,
+        };
+        let start = RunStart {
+            scenario: &sim.scenario,
+            trajectory: &sim.planned.trajectory,
+            mode,
+            leader_count: sim.network.leader_count(),
+            follower_count: sim.coverage.as_ref().map_or(0, Coverage::len),
+            meshes: sim.network.meshes(),
+            spacing_m: sim.network.spacing_m(),
+            max_steps,
+            record_every_steps: record_every,
+        };
+        for sink in &mut sim.sinks {
+            sink.begin(&start).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })?;
+        }
+        if let Some(c) = sim.coverage.as_mut()
+            && let Err(error) = c.update(&sim.network)
+        {
+            sim.outcome = Some(Outcome::Diverged(Divergence::InitialCoverage { error }));
+        }
+        sim.record(0)?;
+        sim.busy += started.elapsed();
+        Ok(sim)
+    }
+}
+
+/// A run of the whole scheme (or of layers 1–2), stepped by the caller.
+///
+/// The state is read through the accessors; it changes only through [`Simulation::step`]
+/// and the `run_*` methods. Once [`Simulation::is_finished`], [`Simulation::finish`] closes
+/// the sinks and writes `summary.json`.
+pub struct Simulation {
+    scenario: LoadedScenario,
+    planned: PlannedReference,
+    mode: RunMode,
+    world: Box<dyn WorldModel>,
+    network: LeaderNetwork,
+    coverage: Option<Coverage>,
+    sinks: Vec<Box<dyn Sink>>,
+    out_dir: Option<PathBuf>,
+    dt_s: f64,
+    max_steps: u64,
+    record_every: u64,
+    update_every: u64,
+    step: u64,
+    tally: MetricsTally,
+    outcome: Option<Outcome>,
+    /// Wall-clock time spent building and stepping (what `summary.json` reports).
+    busy: Duration,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("scenario", &self.scenario.config.name)
+            .field("mode", &self.mode)
+            .field("step", &self.step)
+            .field("outcome", &self.outcome)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulation {
+    /// A builder for `scenario`.
+    pub fn builder(scenario: LoadedScenario) -> SimulationBuilder {
+        SimulationBuilder {
+            scenario,
+            mode: RunMode::Full,
+            planner: None,
+            world: None,
+            out_dir: None,
+            sinks: Vec::new(),
+        }
+    }
+
+    /// The scenario's run with no outputs: plan, build, evaluate t = 0.
+    pub fn new(scenario: LoadedScenario) -> Result<Self, SimError> {
+        Self::builder(scenario).build()
+    }
+
+    /// Advances one integration step of `sim.dt_s`. Returns true when the run has ended
+    /// with this step (see [`Simulation::outcome`]).
+    ///
+    /// Errors: [`SimError::Ended`] when the run has already ended; sink and follower-location
+    /// failures while recording.
+    pub fn step(&mut self) -> Result<bool, SimError> {
+        let started = Instant::now();
+        let ended = self.advance();
+        self.busy += started.elapsed();
+        ended
+    }
+
+    /// Steps until simulated time `t_s` is reached or the run ends; returns the outcome if
+    /// it has ended.
+    pub fn run_until(&mut self, t_s: f64) -> Result<Option<&Outcome>, SimError> {
+        self.run_until_observed(t_s, &mut ())
+    }
+
+    /// Steps to the end of the run.
+    pub fn run_to_end(&mut self) -> Result<&Outcome, SimError> {
+        self.run_until_observed(f64::INFINITY, &mut ())?;
+        Ok(self.outcome.as_ref().expect("run_until(∞) ends the run"))
+    }
+
+    /// [`Simulation::run_until`] calling `observer` every [`PROGRESS_EVERY_STEPS`] steps.
+    pub fn run_until_observed(
+        &mut self,
+        t_s: f64,
+        observer: &mut dyn RunObserver,
+    ) -> Result<Option<&Outcome>, SimError> {
+        let started = Instant::now();
+        let result = (|| -> Result<(), SimError> {
+            // Step k ends at k·dt; stop at the first step whose end reaches t_s.
+            while self.outcome.is_none() && (self.step as f64) * self.dt_s < t_s - 1e-9 * self.dt_s {
+                self.advance()?;
+                if self.step % PROGRESS_EVERY_STEPS == 0 {
+                    observer.progress(self.time_s(), self.scenario.config.sim.t_max_s, self.step);
+                }
+            }
+            Ok(())
+        })();
+        self.busy += started.elapsed();
+        result?;
+        Ok(self.outcome.as_ref())
+    }
+
+    /// One step of the loop (STYLE pattern 6); true when the run ended with it.
+    fn advance(&mut self) -> Result<bool, SimError> {
+        if let Some(outcome) = &self.outcome {
+            return Err(SimError::Ended { status: outcome.status(), t_s: self.time_s() });
+        }
+        let k = self.step + 1;
+        let dt = self.dt_s;
+        let t_start = (k - 1) as f64 * dt;
+        self.world.advance_to(t_start);
+        let reference = self.planned.trajectory.sample(t_start);
+        let stepped = self.network.step(&reference, self.world.world(), dt);
+        self.step = k;
+        let monitor = self.network.monitor();
+        self.tally.step(monitor);
+        let t_s = k as f64 * dt;
+        let limit = self.scenario.config.sim.abort_strain;
+        let mut diverged = if let Err(error) = stepped {
+            Some(Divergence::LeaderStep { step: k, t_s, error })
+        } else if monitor.max_abs_strain() > limit {
+            Some(Divergence::Strain { step: k, t_s, strain: monitor.max_abs_strain(), limit })
+        } else {
+            monitor
+                .mesh_signed_areas()
+                .iter()
+                .enumerate()
+                .find(|(_, a)| a.is_nan() || **a <= 0.0)
+                .map(|(h, a)| Divergence::MeshInverted { step: k, t_s, mesh: h + 1, signed_area_m2: *a })
+        };
+        if diverged.is_none()
+            && let Some(c) = self.coverage.as_mut()
+        {
+            let update = k % self.update_every == 0;
+            let moved = c.advance(dt).and_then(|()| if update { c.update(&self.network).map(|_| ()) } else { Ok(()) });
+            if let Err(error) = moved {
+                diverged = Some(Divergence::FollowerStep { step: k, t_s, error });
+            }
+        }
+        if let Some(d) = diverged {
+            self.outcome = Some(Outcome::Diverged(d));
+            return Ok(true);
+        }
+        if k % self.record_every == 0 {
+            self.record(k / self.record_every)?;
+        }
+        let sim = &self.scenario.config.sim;
+        let head = self.network.head_center();
+        let distance_m = (head - self.scenario.goal).norm();
+        let slow = self.network.velocities().iter().all(|v| v.norm() < sim.goal_speed_mps);
+        if slow && distance_m <= self.scenario.config.goal.radius {
+            self.outcome = Some(Outcome::GoalReached { t_s, head, distance_m, speed_limit_mps: sim.goal_speed_mps });
+        } else if k >= self.max_steps {
+            self.outcome = Some(Outcome::TimeLimit { t_max_s: sim.t_max_s });
+        }
+        Ok(self.outcome.is_some())
+    }
+
+    /// Evaluates the metrics at record time `j · every_s` and hands the frame to every sink.
+    fn record(&mut self, j: u64) -> Result<(), SimError> {
+        let t_s = j as f64 * self.scenario.config.output.every_s;
+        let t_text = crate::format::fixed(t_s, crate::format::TIME_DECIMALS);
+        let world = self.world.world();
+        let positions = self.network.positions();
+        let tracking_error_m = self.planned.trajectory.path().nearest(self.network.head_center()).1;
+        // The leaders' monitor sees obstacles only within their sensing range; the metric is
+        // the true distance from every leader to every obstacle surface (+∞ without obstacles).
+        let min_clearance_m = positions.iter().map(|p| world.distance(*p)).fold(f64::INFINITY, f64::min);
+        let mut row = MetricsRow {
+            t_s,
+            tracking_error_m,
+            coverage_error: None,
+            max_strain: self.network.monitor().max_abs_strain(),
+            min_clearance_m,
+            followers_outside: 0,
+        };
+        if let Some(c) = self.coverage.as_mut() {
+            // Metrics and locations from the state at t itself (not the last coverage update).
+            match c.evaluate(&self.network) {
+                Ok(m) => {
+                    row.coverage_error = Some(m.e_c);
+                    row.followers_outside = m.outside;
+                }
+                Err(_) => {
+                    c.locate_all(&self.network).map_err(SimError::Followers)?;
+                }
+            }
+        }
+        self.tally.row(row);
+        let reference = self.planned.trajectory.sample(t_s);
+        let frame = Frame {
+            index: j,
+            t_s,
+            t_text: &t_text,
+            leader_positions: positions,
+            leader_velocities: self.network.velocities(),
+            followers: self.coverage.as_ref().map(|c| FollowerFrame {
+                positions: c.positions_world(),
+                velocities: c.velocities_world(),
+                locations: c.locations(),
+            }),
+            reference: &reference,
+            metrics: &row,
+        };
+        for sink in &mut self.sinks {
+            sink.record(&frame).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })?;
+        }
+        Ok(())
+    }
+
+    /// Ends the run's outputs: evaluates the followers at the final state, finishes every
+    /// sink (in order), then writes `summary.json` (last: its presence marks a complete
+    /// run folder). Fails with [`SimError::NotEnded`] while the run is still going.
+    pub fn finish(mut self) -> Result<RunReport, SimError> {
+        let Some(outcome) = self.outcome.take() else {
+            return Err(SimError::NotEnded { t_s: self.time_s() });
+        };
+        let summary = self.summary(&outcome);
+        let final_followers = match self.coverage.as_mut() {
+            Some(c) => c.evaluate(&self.network).is_ok().then_some(&*c),
+            None => None,
+        };
+        let end = RunEnd { summary: &summary, outcome: &outcome, final_followers };
+        let mut files = Vec::new();
+        for sink in &mut self.sinks {
+            let written =
+                sink.finish(&end).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })?;
+            files.extend(written);
+        }
+        if let Some(dir) = &self.out_dir {
+            let path = dir.join(names::SUMMARY_JSON);
+            let mut text = serde_json::to_string_pretty(&summary).expect("summary serialises");
+            text.push('\n');
+            write_atomic(&path, text.as_bytes())?;
+            files.push(path);
+        }
+        Ok(RunReport { summary, outcome, files })
+    }
+
+    /// `summary.json` for `outcome` at the current state.
+    fn summary(&self, outcome: &Outcome) -> RunSummary {
+        let cfg = &self.scenario.config;
+        RunSummary {
+            name: cfg.name.clone(),
+            status: outcome.status(),
+            reason: outcome.to_string(),
+            sim_time_s: self.time_s(),
+            steps: self.step,
+            wall_time_s: self.busy.as_secs_f64(),
+            seed: cfg.sim.seed,
+            metrics: self.tally.summary(self.coverage.is_some()),
+        }
+    }
+
+    /// The scenario as run (resolved; `planner.kind` names a caller's planner if one was given).
+    pub fn scenario(&self) -> &LoadedScenario {
+        &self.scenario
+    }
+
+    /// Which layers run.
+    pub fn mode(&self) -> RunMode {
+        self.mode
+    }
+
+    /// Simulated time t = steps · dt, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.dt_s
+    }
+
+    /// Integration steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// The fixed step `sim.dt_s`, seconds.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// The most steps the run takes (`sim.t_max_s / sim.dt_s`, rounded up).
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
+    }
+
+    /// The plan: the planner's polyline, the spline knots and Γ(t).
+    pub fn planned(&self) -> &PlannedReference {
+        &self.planned
+    }
+
+    /// Γ(t): the reference trajectory.
+    pub fn trajectory(&self) -> &ReferenceTrajectory {
+        &self.planned.trajectory
+    }
+
+    /// Γ(t), Γ̇(t), Γ̈(t), τ(t) now.
+    pub fn reference(&self) -> ReferenceSample {
+        self.planned.trajectory.sample(self.time_s())
+    }
+
+    /// The world now.
+    pub fn world(&self) -> &World {
+        self.world.world()
+    }
+
+    /// The leader network (positions, velocities, monitor, stability limits).
+    pub fn leaders(&self) -> &LeaderNetwork {
+        &self.network
+    }
+
+    /// Leader positions x_k, world frame, metres (index k − 1 is leader k).
+    pub fn leader_positions(&self) -> &[Vec2] {
+        self.network.positions()
+    }
+
+    /// Leader velocities ẋ_k, world frame, m/s.
+    pub fn leader_velocities(&self) -> &[Vec2] {
+        self.network.velocities()
+    }
+
+    /// The ladder's meshes, head first, corners counter-clockwise (0-based leader indices).
+    pub fn meshes(&self) -> &[Mesh] {
+        self.network.meshes()
+    }
+
+    /// The follower controller (None in a leaders-only run).
+    pub fn followers(&self) -> Option<&Coverage> {
+        self.coverage.as_ref()
+    }
+
+    /// Follower positions p_i, world frame, metres (empty in a leaders-only run).
+    pub fn follower_positions(&self) -> &[Vec2] {
+        self.coverage.as_ref().map_or(&[], Coverage::positions_world)
+    }
+
+    /// The followers' held velocity commands, world frame, m/s (empty in a leaders-only run).
+    pub fn follower_velocities(&self) -> &[Vec2] {
+        self.coverage.as_ref().map_or(&[], Coverage::velocities_world)
+    }
+
+    /// Each follower's mesh (0 outside) and virtual coordinates (u, v), located in the
+    /// current leader domain. Changes neither the commands nor the point-location memory.
+    pub fn locate_followers(&mut self) -> Result<&[FollowerLocation], SimError> {
+        match self.coverage.as_mut() {
+            Some(c) => c.locate_all(&self.network).map_err(SimError::Followers),
+            None => Ok(&[]),
+        }
+    }
+
+    /// The metrics at the latest recorded time (t = 0 right after building).
+    pub fn latest_metrics(&self) -> &MetricsRow {
+        self.tally.last.as_ref().expect("t = 0 is recorded when the simulation is built")
+    }
+
+    /// How the run ended; None while it runs.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    /// True once the run has ended.
+    pub fn is_finished(&self) -> bool {
+        self.outcome.is_some()
+    }
+
+    /// Where the standard outputs go, if anywhere.
+    pub fn output_dir(&self) -> Option<&Path> {
+        self.out_dir.as_deref()
+    }
+}
+
+fn to_steps(period_s: f64, dt_s: f64) -> u64 {
+    ((period_s / dt_s).round() as u64).max(1)
+}
+
+fn leader_error(e: LeaderError) -> SimError {
+    match e {
+        LeaderError::TimeStepTooLarge { dt_s, limit_s } => SimError::Invalid(InvalidKey::new(
+            "sim.dt_s",
+            format!(
+                "{dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
+                 (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
+            ),
+        )),
+        LeaderError::Config(k) => SimError::Invalid(k.within("leaders")),
+        LeaderError::NonConvexMesh { .. } => {
+            SimError::Invalid(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))
+        }
+        other => SimError::Leaders(other),
+    }
+}
+
+fn follower_error(e: FollowerError) -> SimError {
+    match e {
+        FollowerError::Config(k) => SimError::Invalid(k.within("followers")),
+        other => SimError::Followers(other),
+    }
+}
