@@ -107,7 +107,6 @@ impl SimulationBuilder {
     /// a rejected initial state), planning failures and outputs that cannot be opened. A
     /// coverage update that fails at t = 0 is not an error: the run ends at once, diverged.
     pub fn build(self) -> Result<Simulation, SimError> {
-        let started = Instant::now();
         let SimulationBuilder { mut scenario, mode, planner, world, out_dir, sinks: extra } = self;
         let planned = plan(&scenario, planner.as_deref())?;
         if let Some(p) = &planner {
@@ -168,6 +167,8 @@ impl SimulationBuilder {
         for sink in &mut sim.sinks {
             sink.begin(&start).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })?;
         }
+        // The wall time reported is that of the run loop: from the update at t = 0 on.
+        let started = Instant::now();
         if let Some(c) = sim.coverage.as_mut()
             && let Err(error) = c.update(&sim.network)
         {
@@ -200,7 +201,8 @@ pub struct Simulation {
     step: u64,
     tally: MetricsTally,
     outcome: Option<Outcome>,
-    /// Wall-clock time spent building and stepping (what `summary.json` reports).
+    /// Wall-clock time spent in the run loop: the evaluation of t = 0 and every step since
+    /// (what `summary.json` reports as `wall_time_s`; planning and set-up are not in it).
     busy: Duration,
 }
 
