@@ -1,0 +1,260 @@
+//! The `Simulation` API: stepping by hand gives the run that `run_scenario` writes, the state
+//! accessors describe the run, sinks see every recorded frame, and misuse is a typed error.
+
+use herd_core::{PathPlanner, PlanError, PlanningProblem, Vec2, World};
+use herd_sim::sink::{Frame, RunEnd, Sink, SinkError, names};
+use herd_sim::{
+    LoadedScenario, Outcome, RunMode, SimError, Simulation, StaticWorld, WorldModel, parse_scenario, run_scenario,
+};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+const SCENARIO: &str = r#"
+name = "api"
+[world]
+bounds = [[-4.0, -4.0], [14.0, 6.0]]
+[[world.obstacles]]
+shape = "circle"
+center = [6.0, 3.2]
+radius = 0.6
+[start]
+position = [0.0, 0.0]
+[goal]
+position = [10.0, 1.0]
+[planner]
+kind = "a-star"
+[followers]
+count = 12
+[sim]
+t_max_s = 6.0
+[output]
+every_s = 0.1
+figures = false
+replay = false
+"#;
+
+fn scenario(extra: &str) -> LoadedScenario {
+    parse_scenario(&format!("{SCENARIO}{extra}"), Path::new("api.toml")).unwrap()
+}
+
+#[test]
+fn stepping_by_hand_writes_what_run_scenario_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let report = run_scenario(&scenario(""), &a, RunMode::Full, &mut ()).unwrap();
+    let mut sim = Simulation::builder(scenario("")).output_dir(&b).build().unwrap();
+    assert_eq!(sim.steps(), 0);
+    assert_eq!(sim.latest_metrics().t_s, 0.0);
+    let mut steps = 0;
+    while !sim.step().unwrap() {
+        steps += 1;
+        assert_eq!(sim.steps(), steps);
+        assert!((sim.time_s() - steps as f64 * 0.001).abs() < 1e-12);
+    }
+    let stepped = sim.finish().unwrap();
+    assert_eq!(stepped.summary.steps, report.summary.steps);
+    assert_eq!(stepped.summary.reason, report.summary.reason);
+    for name in [names::LEADERS_CSV, names::FOLLOWERS_CSV, names::METRICS_CSV, names::PATH_CSV, names::SCENARIO_TOML] {
+        assert_eq!(std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap(), "{name} differs");
+    }
+    let file_names = |r: &herd_sim::RunReport| -> Vec<String> {
+        r.files.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect()
+    };
+    assert_eq!(file_names(&stepped), file_names(&report));
+    assert_eq!(file_names(&report).last().map(String::as_str), Some(names::SUMMARY_JSON));
+}
+
+#[test]
+fn the_state_is_readable_while_the_run_goes_on() {
+    let mut sim = Simulation::new(scenario("")).unwrap();
+    assert_eq!(sim.leader_positions().len(), 10);
+    assert_eq!(sim.leader_velocities().len(), 10);
+    assert_eq!(sim.meshes().len(), 4);
+    assert_eq!(sim.follower_positions().len(), 12);
+    assert!(sim.outcome().is_none());
+    assert!(sim.run_until(1.0).unwrap().is_none());
+    assert_eq!(sim.steps(), 1000);
+    // Γ(t) at t = 1 s is the trajectory's sample; the head is near it.
+    let reference = sim.reference();
+    assert_eq!(reference.position, sim.trajectory().sample(1.0).position);
+    let head = (sim.leader_positions()[0] + sim.leader_positions()[1]) / 2.0;
+    assert!((head - reference.position).norm() < 1.0, "head {head:?} far from Γ(1) {:?}", reference.position);
+    // Metrics of the latest record (t = 1 is a record time: every_s = 0.1).
+    let m = *sim.latest_metrics();
+    assert!((m.t_s - 1.0).abs() < 1e-12);
+    assert!(m.coverage_error.unwrap() > 0.0);
+    let locations = sim.locate_followers().unwrap().to_vec();
+    assert_eq!(locations.len(), 12);
+    assert!(locations.iter().all(|l| (1..=4).contains(&l.mesh)), "{locations:?}");
+    // Locating changes nothing: the next step is that of an untouched run.
+    let mut other = Simulation::new(scenario("")).unwrap();
+    other.run_until(1.0).unwrap();
+    sim.step().unwrap();
+    other.step().unwrap();
+    assert_eq!(sim.follower_positions(), other.follower_positions());
+    assert_eq!(sim.leader_positions(), other.leader_positions());
+}
+
+#[test]
+fn stepping_after_the_end_and_finishing_early_are_typed_errors() {
+    let sim = Simulation::new(scenario("")).unwrap();
+    match sim.finish() {
+        Err(SimError::NotEnded { t_s }) => assert_eq!(t_s, 0.0),
+        other => panic!("{other:?}"),
+    }
+    let mut sim = Simulation::new(scenario("")).unwrap();
+    let outcome = sim.run_to_end().unwrap();
+    assert!(matches!(outcome, Outcome::GoalReached { .. } | Outcome::TimeLimit { .. }), "{outcome}");
+    let err = sim.step().unwrap_err();
+    assert!(matches!(err, SimError::Ended { .. }), "{err}");
+    assert!(err.to_string().contains("already ended"), "{err}");
+    assert!(sim.finish().is_ok());
+}
+
+#[test]
+fn output_followers_false_writes_no_followers_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario("followers = false\n");
+    assert!(s.resolved_toml().contains("followers = false"));
+    assert!(!scenario("").resolved_toml().contains("followers = "), "the default is not written");
+    let report = run_scenario(&s, dir.path(), RunMode::Full, &mut ()).unwrap();
+    assert!(!dir.path().join(names::FOLLOWERS_CSV).exists());
+    assert!(dir.path().join(names::METRICS_CSV).exists());
+    assert!(report.summary.metrics.coverage_error_final.is_some());
+}
+
+/// Collects what a sink is shown.
+#[derive(Default)]
+struct Seen {
+    times: Vec<f64>,
+    followers: Vec<usize>,
+    status: Option<String>,
+    final_cells: bool,
+}
+
+struct Recorder(Arc<Mutex<Seen>>);
+
+impl Sink for Recorder {
+    fn name(&self) -> &str {
+        "recorder"
+    }
+    fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
+        let mut seen = self.0.lock().unwrap();
+        seen.times.push(frame.t_s);
+        seen.followers.push(frame.followers.map_or(0, |f| f.positions.len()));
+        assert_eq!(frame.t_text, herd_sim::format::fixed(frame.t_s, 9));
+        assert_eq!(frame.metrics.t_s, frame.t_s);
+        Ok(())
+    }
+    fn finish(&mut self, end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
+        let mut seen = self.0.lock().unwrap();
+        seen.status = Some(end.summary.status.as_str().to_owned());
+        seen.final_cells = end.final_followers.is_some();
+        Ok(Vec::new())
+    }
+}
+
+#[test]
+fn a_sink_sees_every_recorded_frame_and_the_end() {
+    let seen = Arc::new(Mutex::new(Seen::default()));
+    let mut sim = Simulation::builder(scenario("")).sink(Box::new(Recorder(seen.clone()))).build().unwrap();
+    sim.run_to_end().unwrap();
+    let steps = sim.steps();
+    let report = sim.finish().unwrap();
+    assert!(report.files.is_empty(), "no output folder, no files: {:?}", report.files);
+    let seen = seen.lock().unwrap();
+    assert_eq!(seen.times.len() as u64, steps / 100 + 1, "one frame per 0.1 s from t = 0");
+    for (j, t) in seen.times.iter().enumerate() {
+        assert!((t - j as f64 * 0.1).abs() < 1e-12);
+    }
+    assert!(seen.followers.iter().all(|&n| n == 12));
+    assert_eq!(seen.status.as_deref(), Some(report.summary.status.as_str()));
+    assert!(seen.final_cells);
+}
+
+struct FailingSink;
+
+impl Sink for FailingSink {
+    fn name(&self) -> &str {
+        "failing"
+    }
+    fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
+        if frame.index == 3 { Err("disk full".into()) } else { Ok(()) }
+    }
+}
+
+#[test]
+fn a_failing_sink_stops_the_run_with_its_name() {
+    let mut sim = Simulation::builder(scenario("")).sink(Box::new(FailingSink)).build().unwrap();
+    let err = sim.run_to_end().unwrap_err();
+    assert!(matches!(&err, SimError::Sink { sink, .. } if sink == "failing"), "{err}");
+    assert!(err.to_string().contains("disk full"), "{err}");
+    assert_eq!(sim.steps(), 300);
+}
+
+#[derive(Debug)]
+struct Detour;
+
+impl PathPlanner for Detour {
+    fn kind(&self) -> &'static str {
+        "detour"
+    }
+    fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
+        let via = Vec2::new(5.0, -2.0);
+        Ok(vec![problem.start, via, problem.goal])
+    }
+}
+
+#[test]
+fn a_callers_planner_replaces_planner_kind() {
+    let sim = Simulation::builder(scenario("")).planner(Box::new(Detour)).build().unwrap();
+    assert_eq!(sim.scenario().config.planner.kind, "detour");
+    // The planner's polyline is kept as planned; the shared shortcut then straightens it (the
+    // segment from start to goal is clear), as for every built-in planner.
+    let start = sim.scenario().start.position;
+    assert_eq!(sim.planned().grid_path, vec![start, Vec2::new(5.0, -2.0), sim.scenario().goal]);
+    assert_eq!(sim.planned().waypoints.len(), 2, "{:?}", sim.planned().waypoints);
+}
+
+/// A world that counts how often it is asked to advance.
+#[derive(Debug)]
+struct Counting {
+    world: World,
+    calls: Arc<Mutex<Vec<f64>>>,
+}
+
+impl WorldModel for Counting {
+    fn world(&self) -> &World {
+        &self.world
+    }
+    fn advance_to(&mut self, t_s: f64) -> bool {
+        self.calls.lock().unwrap().push(t_s);
+        false
+    }
+}
+
+#[test]
+fn the_world_model_is_advanced_before_every_step() {
+    let s = scenario("");
+    let calls = Arc::new(Mutex::new(Vec::new()));
+    let counting = Counting { world: s.world.clone(), calls: calls.clone() };
+    let mut sim = Simulation::builder(s.clone()).world_model(Box::new(counting)).build().unwrap();
+    sim.run_until(0.01).unwrap();
+    let calls = calls.lock().unwrap();
+    assert_eq!(calls.len(), 10);
+    for (k, t) in calls.iter().enumerate() {
+        assert!((t - k as f64 * 0.001).abs() < 1e-12);
+    }
+    // The static world is the scenario's.
+    let world = StaticWorld(s.world.clone());
+    assert_eq!(world.world().obstacles().len(), 1);
+}
+
+#[test]
+fn a_leaders_only_run_has_no_followers() {
+    let mut sim = Simulation::builder(scenario("")).mode(RunMode::LeadersOnly).build().unwrap();
+    sim.run_until(0.5).unwrap();
+    assert!(sim.follower_positions().is_empty());
+    assert!(sim.followers().is_none());
+    assert!(sim.latest_metrics().coverage_error.is_none());
+}
