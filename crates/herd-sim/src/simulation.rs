@@ -270,7 +270,7 @@ impl Simulation {
             // Step k ends at k·dt; stop at the first step whose end reaches t_s.
             while self.outcome.is_none() && (self.step as f64) * self.dt_s < t_s - 1e-9 * self.dt_s {
                 self.advance()?;
-                if self.step % PROGRESS_EVERY_STEPS == 0 {
+                if self.step.is_multiple_of(PROGRESS_EVERY_STEPS) {
                     observer.progress(self.time_s(), self.scenario.config.sim.t_max_s, self.step);
                 }
             }
@@ -312,7 +312,7 @@ impl Simulation {
         if diverged.is_none()
             && let Some(c) = self.coverage.as_mut()
         {
-            let update = k % self.update_every == 0;
+            let update = k.is_multiple_of(self.update_every);
             let moved = c.advance(dt).and_then(|()| if update { c.update(&self.network).map(|_| ()) } else { Ok(()) });
             if let Err(error) = moved {
                 diverged = Some(Divergence::FollowerStep { step: k, t_s, error });
@@ -322,7 +322,7 @@ impl Simulation {
             self.outcome = Some(Outcome::Diverged(d));
             return Ok(true);
         }
-        if k % self.record_every == 0 {
+        if k.is_multiple_of(self.record_every) {
             self.record(k / self.record_every)?;
         }
         let sim = &self.scenario.config.sim;
