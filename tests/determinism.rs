@@ -1,6 +1,8 @@
 //! Same scenario file + same seed ⇒ byte-identical output files. The one value allowed to
 //! differ is `summary.json`'s `wall_time_s` (a measurement of the machine, not of the run).
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -10,13 +12,6 @@ fn run(scenario: &Path, out: &Path) {
         .status()
         .unwrap();
     assert!(status.success());
-}
-
-fn without_wall_time(json: &[u8]) -> serde_json::Value {
-    let mut v: serde_json::Value = serde_json::from_slice(json).unwrap();
-    assert!(v["wall_time_s"].as_f64().unwrap() >= 0.0);
-    v["wall_time_s"] = serde_json::Value::Null;
-    v
 }
 
 #[test]
@@ -52,11 +47,8 @@ fn same_scenario_and_seed_give_byte_identical_outputs() {
     assert!(!names.iter().any(|n| n.ends_with(".partial")), "temporary files left: {names:?}");
     for name in &names {
         let (x, y) = (std::fs::read(a.join(name)).unwrap(), std::fs::read(b.join(name)).unwrap());
-        if name == "summary.json" {
-            assert_eq!(without_wall_time(&x), without_wall_time(&y));
-        } else {
-            assert!(x == y, "{name} differs between two runs of the same scenario and seed");
-        }
+        let (x, y) = (common::without_wall_time(name, &x), common::without_wall_time(name, &y));
+        assert!(x == y, "{name} differs between two runs of the same scenario and seed");
     }
     // A different seed changes the perturbed initial state, hence the data.
     let other = dir.path().join("other.toml");

@@ -7,6 +7,8 @@
 //! file. The one measured value, `wall_time_s` (in `summary.json`, `batch.json` and the last
 //! column of `batch.csv`), is blanked before hashing.
 
+mod common;
+
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -23,36 +25,6 @@ fn herd(args: &[&str]) {
     assert!(out.status.success(), "herd {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
 }
 
-/// The bytes that are hashed: `wall_time_s` blanked where it is written.
-fn normalised(rel: &str, bytes: &[u8]) -> Vec<u8> {
-    let text = || String::from_utf8(bytes.to_vec()).expect("text output");
-    if rel.ends_with("summary.json") || rel.ends_with("batch.json") {
-        let mut out = String::new();
-        for line in text().split_inclusive('\n') {
-            match line.find("\"wall_time_s\": ") {
-                Some(at) => {
-                    let rest = &line[at + "\"wall_time_s\": ".len()..];
-                    let end = rest.find([',', '\n']).unwrap_or(rest.len());
-                    out.push_str(&line[..at]);
-                    out.push_str("\"wall_time_s\": 0");
-                    out.push_str(&rest[end..]);
-                }
-                None => out.push_str(line),
-            }
-        }
-        out.into_bytes()
-    } else if rel.ends_with("batch.csv") {
-        let mut out = String::new();
-        for line in text().lines() {
-            out.push_str(line.rsplit_once(',').map_or(line, |(head, _)| head));
-            out.push('\n');
-        }
-        out.into_bytes()
-    } else {
-        bytes.to_vec()
-    }
-}
-
 fn collect(dir: &Path, base: &Path, out: &mut BTreeMap<String, String>) {
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -64,7 +36,7 @@ fn collect(dir: &Path, base: &Path, out: &mut BTreeMap<String, String>) {
         if rel.ends_with(".toml") && !rel.ends_with("scenario.toml") {
             continue; // the inputs this test wrote
         }
-        let sum = Sha256::digest(normalised(&rel, &std::fs::read(&path).unwrap()));
+        let sum = Sha256::digest(common::without_wall_time(&rel, &std::fs::read(&path).unwrap()));
         out.insert(rel, sum.iter().map(|b| format!("{b:02x}")).collect());
     }
 }
