@@ -17,6 +17,7 @@
 
 pub mod batch;
 mod docindex;
+pub mod keypath;
 pub mod output;
 pub mod plan;
 pub mod run;
