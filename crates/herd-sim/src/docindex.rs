@@ -1,17 +1,25 @@
 //! Where keys live in a TOML document, so every error can name a line and column.
 //!
 //! `toml`'s spanned document model ([`toml::de::DeTable`]) gives the byte range of every key
-//! and value. We flatten it into dotted key paths (`world.obstacles[1].radius`) once, then
-//! answer "which key is at this byte?" (for serde errors) and "where is this key?" (for
-//! validation errors).
+//! and value. We index it by [`KeyPath`] (`world.obstacles[1].radius`) once, then answer
+//! "which key is at this byte?" (for serde errors) and "where is this key?" (for validation
+//! errors). [`DocIndex::parse_error`] and [`DocIndex::locate`] turn both kinds of error into
+//! a [`Location`] and a dotted key, for scenario files and batch files alike.
 
+use crate::keypath::KeyPath;
+use crate::scenario::{Location, ScenarioError};
+use std::collections::HashMap;
 use std::ops::Range;
+use std::path::Path;
 use toml::de::{DeTable, DeValue};
 
-/// Dotted key paths of a document with their byte spans (key start to value end).
+/// Key paths of a document with their byte spans (key start to value end).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct DocIndex {
-    entries: Vec<(String, Range<usize>)>,
+    /// Document order.
+    entries: Vec<(KeyPath, Range<usize>)>,
+    /// Position in `entries` of each path (the first, should a path appear twice).
+    by_key: HashMap<KeyPath, usize>,
     line_starts: Vec<usize>,
 }
 
@@ -22,9 +30,13 @@ impl DocIndex {
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
         let mut entries = Vec::new();
         if let Ok(doc) = DeTable::parse(text) {
-            walk_table(doc.get_ref(), "", &mut entries);
+            walk_table(doc.get_ref(), None, &mut entries);
         }
-        Self { entries, line_starts }
+        let mut by_key = HashMap::with_capacity(entries.len());
+        for (i, (key, _)) in entries.iter().enumerate() {
+            by_key.entry(key.clone()).or_insert(i);
+        }
+        Self { entries, by_key, line_starts }
     }
 
     /// 1-based line and column of a byte offset.
@@ -34,49 +46,52 @@ impl DocIndex {
     }
 
     /// Span of `key`, or of its nearest existing ancestor (`a.b[2].c` → `a.b[2]` → `a.b` → `a`).
-    pub(crate) fn span_of(&self, key: &str) -> Option<Range<usize>> {
-        let mut k = key.to_owned();
-        loop {
-            if let Some((_, span)) = self.entries.iter().find(|(p, _)| *p == k) {
-                return Some(span.clone());
-            }
-            let cut = k.rfind(['.', '['])?;
-            k.truncate(cut);
-            if k.is_empty() {
-                return None;
-            }
-        }
+    pub(crate) fn span_of(&self, key: &KeyPath) -> Option<Range<usize>> {
+        key.ancestors().find_map(|k| self.by_key.get(&k)).map(|&i| self.entries[i].1.clone())
     }
 
     /// The deepest key whose span contains `offset`.
-    pub(crate) fn key_at(&self, offset: usize) -> Option<&str> {
+    pub(crate) fn key_at(&self, offset: usize) -> Option<&KeyPath> {
         self.entries
             .iter()
             .filter(|(_, s)| s.start <= offset && offset < s.end.max(s.start + 1))
             .min_by_key(|(_, s)| s.end - s.start)
-            .map(|(p, _)| p.as_str())
+            .map(|(p, _)| p)
+    }
+
+    /// Where `key` (or its nearest ancestor) is written in the document `path`.
+    pub(crate) fn locate(&self, path: &Path, key: &KeyPath) -> Location {
+        Location { path: path.to_owned(), line_col: self.span_of(key).map(|s| self.line_col(s.start)) }
+    }
+
+    /// A `toml` syntax or schema error of the document `path`, with the line, column and key
+    /// of the byte it points at.
+    pub(crate) fn parse_error(&self, path: &Path, e: &toml::de::Error) -> ScenarioError {
+        let offset = e.span().map(|s| s.start);
+        ScenarioError::Parse {
+            location: Location { path: path.to_owned(), line_col: offset.map(|o| self.line_col(o)) },
+            key: offset.and_then(|o| self.key_at(o)).map(KeyPath::to_string),
+            message: e.message().trim().to_owned(),
+        }
     }
 }
 
-fn join(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() { key.to_owned() } else { format!("{prefix}.{key}") }
-}
-
-fn walk_table(table: &DeTable<'_>, prefix: &str, out: &mut Vec<(String, Range<usize>)>) {
+fn walk_table(table: &DeTable<'_>, prefix: Option<&KeyPath>, out: &mut Vec<(KeyPath, Range<usize>)>) {
     for (key, value) in table {
-        let path = join(prefix, key.get_ref());
+        let name = KeyPath::from_document_key(key.get_ref());
+        let path = prefix.map_or(name.clone(), |p| p.join(&name));
         let span = key.span().start..value.span().end.max(key.span().end);
         out.push((path.clone(), span));
         walk_value(value.get_ref(), &path, out);
     }
 }
 
-fn walk_value(value: &DeValue<'_>, path: &str, out: &mut Vec<(String, Range<usize>)>) {
+fn walk_value(value: &DeValue<'_>, path: &KeyPath, out: &mut Vec<(KeyPath, Range<usize>)>) {
     match value {
-        DeValue::Table(t) => walk_table(t, path, out),
+        DeValue::Table(t) => walk_table(t, Some(path), out),
         DeValue::Array(items) => {
             for (i, item) in items.iter().enumerate() {
-                let p = format!("{path}[{i}]");
+                let p = path.index(i);
                 out.push((p.clone(), item.span()));
                 walk_value(item.get_ref(), &p, out);
             }
@@ -89,18 +104,25 @@ fn walk_value(value: &DeValue<'_>, path: &str, out: &mut Vec<(String, Range<usiz
 mod tests {
     use super::*;
 
-    const DOC: &str = "name = \"x\"\n[world]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\n[[world.obstacles]]\nshape = \"circle\"\nradius = 2.0\n[[world.obstacles]]\nshape = \"polygon\"\n";
+    const DOC: &str = "name = \"x\"\n[world]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\n[[world.obstacles]]\nshape = \"circle\"\nradius = 2.0\n[[world.obstacles]]\nshape = \"polygon\"\n[sweep]\n\"leaders.stiffness\" = [1.0, 2.0]\n";
+
+    fn key(s: &str) -> KeyPath {
+        s.parse().unwrap()
+    }
 
     #[test]
     fn finds_keys_and_lines() {
         let ix = DocIndex::new(DOC);
-        let span = ix.span_of("world.obstacles[0].radius").unwrap();
+        let span = ix.span_of(&key("world.obstacles[0].radius")).unwrap();
         assert_eq!(ix.line_col(span.start), (6, 1));
         // Missing key falls back to the nearest ancestor.
-        let span = ix.span_of("world.obstacles[1].points").unwrap();
+        let span = ix.span_of(&key("world.obstacles[1].points")).unwrap();
         assert_eq!(ix.line_col(span.start).0, 7);
         let at = DOC.find("2.0").unwrap();
-        assert_eq!(ix.key_at(at), Some("world.obstacles[0].radius"));
-        assert_eq!(ix.span_of("nothing.here"), None);
+        assert_eq!(ix.key_at(at).map(KeyPath::to_string).as_deref(), Some("world.obstacles[0].radius"));
+        assert_eq!(ix.span_of(&key("nothing.here")), None);
+        // A quoted dotted key is the path it spells.
+        let span = ix.span_of(&key("sweep.leaders.stiffness[1]")).unwrap();
+        assert_eq!(ix.line_col(span.start), (10, 29));
     }
 }

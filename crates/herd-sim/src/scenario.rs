@@ -6,6 +6,7 @@
 //! in the file, its line and column.
 
 use crate::docindex::DocIndex;
+use crate::keypath::KeyPath;
 use herd_core::error::require_positive;
 use herd_core::{GoalConfig, InvalidKey, Pose2, StartConfig, Vec2, World, WorldConfig};
 use herd_followers::FollowersConfig;
@@ -199,6 +200,12 @@ impl fmt::Display for Location {
     }
 }
 
+/// Whether `name` can name a folder of its own inside another (a run's, a batch's): not
+/// empty, no `/` or `\`, not `.` or `..`.
+pub(crate) fn is_folder_name(name: &str) -> bool {
+    !(name.is_empty() || name.contains(['/', '\\']) || name == "." || name == "..")
+}
+
 impl Scenario {
     /// Fills every default in one place: the name from the file stem, obstacle rotations.
     pub fn resolve(&mut self, origin: &Path) {
@@ -212,7 +219,7 @@ impl Scenario {
     /// Validates every section and the relations between them; builds the geometry.
     /// Key paths in errors are absolute (`leaders.count`).
     pub fn validate(&self) -> Result<(World, Pose2, Vec2), InvalidKey> {
-        if self.name.is_empty() || self.name.contains(['/', '\\']) || self.name == "." || self.name == ".." {
+        if !is_folder_name(&self.name) {
             return Err(InvalidKey::new("name", format!("{:?} cannot name a run folder", self.name)));
         }
         let world = self.world.build().map_err(|e| e.within("world"))?;
@@ -270,22 +277,12 @@ pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
 /// Parses, resolves and validates scenario text; `origin` names it in messages and gives the
 /// default run name.
 pub fn parse_scenario(text: &str, origin: &Path) -> Result<LoadedScenario, ScenarioError> {
-    let index = DocIndex::new(text);
-    let mut config: Scenario = toml::from_str(text).map_err(|e| {
-        let offset = e.span().map(|s| s.start);
-        let key = offset.and_then(|o| index.key_at(o)).map(str::to_owned);
-        ScenarioError::Parse {
-            location: Location { path: origin.to_owned(), line_col: offset.map(|o| index.line_col(o)) },
-            key,
-            message: e.message().trim().to_owned(),
-        }
-    })?;
+    // Where keys are is only needed for an error message.
+    let index = || DocIndex::new(text);
+    let mut config: Scenario = toml::from_str(text).map_err(|e| index().parse_error(origin, &e))?;
     config.resolve(origin);
     let (world, start, goal) = config.validate().map_err(|e| ScenarioError::Invalid {
-        location: Location {
-            path: origin.to_owned(),
-            line_col: index.span_of(&e.key).map(|s| index.line_col(s.start)),
-        },
+        location: index().locate(origin, &KeyPath::from_document_key(&e.key)),
         key: e.key,
         message: e.message,
     })?;

@@ -18,8 +18,9 @@
 //!   `batch.json` and `sweep.svg` from the run folders. Every file is written atomically.
 
 use crate::docindex::DocIndex;
+use crate::keypath::KeyPath;
 use crate::output::{OutputError, ensure_dir, fmt_f64, write_atomic};
-use crate::scenario::{LoadedScenario, Location, ScenarioError, parse_scenario};
+use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario};
 use crate::summary::{RunSummary, SummaryMetrics};
 use crate::{RunMode, SimError, run_scenario};
 use herd_core::rng::{Stream, seeded_stream};
@@ -259,7 +260,7 @@ pub struct BatchReport {
 /// Builds the error of a key of the batch file, located through `index`.
 fn batch_err(path: &Path, index: &DocIndex, doc_key: &str, key: &str, message: String) -> BatchError {
     BatchError::Input(ScenarioError::Invalid {
-        location: Location { path: path.to_owned(), line_col: index.span_of(doc_key).map(|s| index.line_col(s.start)) },
+        location: index.locate(path, &KeyPath::from_document_key(doc_key)),
         key: key.to_owned(),
         message,
     })
@@ -409,22 +410,17 @@ pub fn load_batch(path: &Path) -> Result<BatchPlan, BatchError> {
 /// [`load_batch`] on text; `path` names the file in messages and anchors `base`.
 pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
     let index = DocIndex::new(text);
-    let file: BatchToml = toml::from_str(text).map_err(|e| {
-        let offset = e.span().map(|s| s.start);
-        BatchError::Input(ScenarioError::Parse {
-            location: Location { path: path.to_owned(), line_col: offset.map(|o| index.line_col(o)) },
-            key: offset.and_then(|o| index.key_at(o)).map(str::to_owned),
-            message: e.message().trim().to_owned(),
-        })
-    })?;
+    let file: BatchToml = toml::from_str(text).map_err(|e| BatchError::Input(index.parse_error(path, &e)))?;
     let err = |doc_key: &str, key: &str, message: String| batch_err(path, &index, doc_key, key, message);
-    let position = |doc_key: &str| index.span_of(doc_key).map_or(usize::MAX, |s: Range<usize>| s.start);
+    let position = |doc_key: &str| {
+        index.span_of(&KeyPath::from_document_key(doc_key)).map_or(usize::MAX, |s: Range<usize>| s.start)
+    };
 
     let name = match file.name {
         Some(n) => n,
         None => path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "batch".into()),
     };
-    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+    if !is_folder_name(&name) {
         return Err(err("name", "name", format!("{name:?} cannot name an output folder")));
     }
 
