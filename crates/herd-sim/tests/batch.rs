@@ -2,7 +2,7 @@
 //! resume after deleted or half-written files and after SIGKILL, shards whose union is the
 //! whole batch, and failed runs recorded without stopping the batch.
 
-use herd_sim::batch::{BatchObserver, BatchRun, RunOutcome, read_outcome, run_dir};
+use herd_sim::batch::{BatchObserver, BatchRun, FailureKind, RunOutcome, read_outcome, run_dir};
 use herd_sim::{BatchOptions, Shard, load_batch, load_scenario, merge_batch, run_batch, run_scenario};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -53,7 +53,8 @@ fn expansion_is_ordered_with_stable_ids_named_after_themselves() {
     let plan = load_batch(&batch).unwrap();
     // 2 stiffnesses × 2 laws × 2 seeds, then the case once per seed.
     assert_eq!(plan.runs.len(), 10);
-    assert_eq!(plan.columns, ["leaders.stiffness", "followers.law", "followers.count"]);
+    let columns: Vec<String> = plan.columns.iter().map(|k| k.to_string()).collect();
+    assert_eq!(columns, ["leaders.stiffness", "followers.law", "followers.count"]);
     let expect =
         [(150.0, "lloyd", 1), (150.0, "lloyd", 2), (150.0, "tvd-d1", 1), (150.0, "tvd-d1", 2), (200.0, "lloyd", 1)];
     for (run, (k, law, seed)) in plan.runs.iter().zip(expect) {
@@ -224,7 +225,8 @@ base = "base.toml"
     assert_eq!(report.counts.get("time_limit"), Some(&2));
     let failed = run_dir(&out, &plan.runs[2].id);
     let RunOutcome::Failed(f) = read_outcome(&failed, &plan.runs[2].id) else { panic!("run 2 should have failed") };
-    assert_eq!(f.kind, "plan");
+    assert_eq!(f.kind, FailureKind::Plan);
+    assert!(read(&failed.join("failure.json")).contains("\"kind\": \"plan\""));
     assert!(f.error.contains("planning failed"), "{}", f.error);
     let csv = read(&out.join("batch.csv"));
     assert!(csv.lines().nth(3).unwrap().contains(",failed,planning failed: goal unreachable"), "{csv}");
