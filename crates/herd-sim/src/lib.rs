@@ -42,6 +42,7 @@
 pub mod batch;
 mod docindex;
 pub mod format;
+pub mod keypath;
 pub mod metrics;
 pub mod outcome;
 pub mod output;
@@ -109,20 +110,4 @@ pub enum SimError {
         /// Simulated time reached.
         t_s: f64,
     },
-}
-
-impl SimError {
-    /// A one-word class of the error (`batch.csv`'s failure kinds): `plan`, `output`,
-    /// `render`, `leaders`, `followers`, `invalid` or `usage`.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            SimError::Plan(_) => "plan",
-            SimError::Output(_) | SimError::Sink { .. } => "output",
-            SimError::Render(_) => "render",
-            SimError::Leaders(_) => "leaders",
-            SimError::Followers(_) => "followers",
-            SimError::Invalid(_) => "invalid",
-            SimError::Ended { .. } | SimError::NotEnded { .. } => "usage",
-        }
-    }
 }

@@ -2,7 +2,6 @@
 //! and renamed when complete, so a failed or killed run never leaves half a file under the
 //! real name, and an existing file is replaced only by a complete one.
 
-pub(crate) use crate::format::shortest as fmt_f64;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! resume after deleted or half-written files and after SIGKILL, shards whose union is the
 //! whole batch, and failed runs recorded without stopping the batch.
 
-use herd_sim::batch::{BatchObserver, BatchRun, RunOutcome, read_outcome, run_dir};
+use herd_sim::batch::{BatchObserver, BatchRun, FailureKind, RunOutcome, read_outcome, run_dir};
 use herd_sim::{BatchOptions, Shard, load_batch, load_scenario, merge_batch, run_batch, run_scenario};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -32,9 +32,12 @@ seeds = [1, 2]
 "followers.count" = 12
 "#;
 
-/// Drops the last CSV field (wall_time_s) of every line.
-fn without_wall_time(csv: &str) -> String {
-    csv.lines().map(|l| &l[..l.rfind(',').unwrap()]).collect::<Vec<_>>().join("\n")
+#[path = "../../../tests/common/mod.rs"]
+mod common;
+
+/// `batch.csv` without its last field (wall_time_s) on every line.
+fn without_wall_time(csv: &str) -> Vec<u8> {
+    common::without_wall_time("batch.csv", csv.as_bytes())
 }
 
 fn read(path: &Path) -> String {
@@ -53,7 +56,8 @@ fn expansion_is_ordered_with_stable_ids_named_after_themselves() {
     let plan = load_batch(&batch).unwrap();
     // 2 stiffnesses × 2 laws × 2 seeds, then the case once per seed.
     assert_eq!(plan.runs.len(), 10);
-    assert_eq!(plan.columns, ["leaders.stiffness", "followers.law", "followers.count"]);
+    let columns: Vec<String> = plan.columns.iter().map(|k| k.to_string()).collect();
+    assert_eq!(columns, ["leaders.stiffness", "followers.law", "followers.count"]);
     let expect =
         [(150.0, "lloyd", 1), (150.0, "lloyd", 2), (150.0, "tvd-d1", 1), (150.0, "tvd-d1", 2), (200.0, "lloyd", 1)];
     for (run, (k, law, seed)) in plan.runs.iter().zip(expect) {
@@ -135,16 +139,8 @@ fn batch_member_alone_gives_the_same_bytes_and_the_batch_files_are_deterministic
     assert_eq!(names, ["followers.csv", "leaders.csv", "metrics.csv", "path.csv", "scenario.toml", "summary.json"]);
     for name in &names {
         let (a, b) = (read(&member_dir.join(name)), read(&alone.join(name)));
-        if name == "summary.json" {
-            let strip = |t: &str| {
-                let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
-                v["wall_time_s"] = serde_json::Value::Null;
-                v
-            };
-            assert_eq!(strip(&a), strip(&b));
-        } else {
-            assert!(a == b, "{name} differs between the batch member and the run alone");
-        }
+        let strip = |t: &str| common::without_wall_time(name, t.as_bytes());
+        assert!(strip(&a) == strip(&b), "{name} differs between the batch member and the run alone");
     }
 
     // Assembling again gives the same bytes (wall times are read back from the runs).
@@ -224,7 +220,8 @@ base = "base.toml"
     assert_eq!(report.counts.get("time_limit"), Some(&2));
     let failed = run_dir(&out, &plan.runs[2].id);
     let RunOutcome::Failed(f) = read_outcome(&failed, &plan.runs[2].id) else { panic!("run 2 should have failed") };
-    assert_eq!(f.kind, "plan");
+    assert_eq!(f.kind, FailureKind::Plan);
+    assert!(read(&failed.join("failure.json")).contains("\"kind\": \"plan\""));
     assert!(f.error.contains("planning failed"), "{}", f.error);
     let csv = read(&out.join("batch.csv"));
     assert!(csv.lines().nth(3).unwrap().contains(",failed,planning failed: goal unreachable"), "{csv}");
