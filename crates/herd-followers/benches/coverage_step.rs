@@ -14,7 +14,7 @@ use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_ma
 use herd_core::domain::ladder_rest_positions;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{DomainView, Mesh, Vec2, ladder_meshes};
-use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LawKind};
+use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig};
 use rand::Rng;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 use std::hint::black_box;
@@ -65,7 +65,7 @@ impl Setup {
     }
 }
 
-fn coverage(n: usize, law: LawKind, gaussian: bool, setup: &Setup) -> Coverage {
+fn coverage(n: usize, law: &str, gaussian: bool, setup: &Setup) -> Coverage {
     let s = (n as f64 / 20.0).sqrt();
     let density = if gaussian {
         // As py_coverage_step.py: mu = (0.3 L, 0.5 W), sigma = 0.3 W.
@@ -77,7 +77,13 @@ fn coverage(n: usize, law: LawKind, gaussian: bool, setup: &Setup) -> Coverage {
         DensityConfig::default()
     };
     // No speed limit: the far end of a 200 m ladder turning at 0.1 rad/s moves at 20 m/s.
-    let cfg = FollowersConfig { count: n, law, density, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() };
+    let cfg = FollowersConfig {
+        count: n,
+        law: law.into(),
+        density,
+        max_speed_mps: f64::INFINITY,
+        ..FollowersConfig::default()
+    };
     let mut rng = seeded_stream(0, Stream::FollowerInit);
     Coverage::new(&cfg, &setup.view(), &mut rng).expect("valid bench setup")
 }
@@ -116,11 +122,11 @@ fn bench(c: &mut Criterion) {
                 BatchSize::LargeInput,
             )
         });
-        let steps: [(&str, LawKind, bool, bool); 4] = [
-            ("step_tvd_d1_uniform", LawKind::TvdD1, false, true),
-            ("step_tvd_c_uniform", LawKind::TvdC, false, n == 1_000 || n == 10_000),
-            ("step_tvd_d1_gaussian", LawKind::TvdD1, true, n == 1_000 || n == 10_000),
-            ("step_lloyd_uniform", LawKind::Lloyd, false, n == 1_000 || n == 10_000),
+        let steps: [(&str, &str, bool, bool); 4] = [
+            ("step_tvd_d1_uniform", "tvd-d1", false, true),
+            ("step_tvd_c_uniform", "tvd-c", false, n == 1_000 || n == 10_000),
+            ("step_tvd_d1_gaussian", "tvd-d1", true, n == 1_000 || n == 10_000),
+            ("step_lloyd_uniform", "lloyd", false, n == 1_000 || n == 10_000),
         ];
         for (name, law, gaussian, run) in steps {
             if !run {

@@ -8,6 +8,8 @@ use herd_core::InvalidKey;
 use herd_core::error::{require_finite, require_positive};
 use serde::{Deserialize, Serialize};
 
+use crate::laws::{LawRegistry, check_law_name};
+
 /// Upper limit on `count` (follower ids are stored as `u32`).
 pub const MAX_FOLLOWERS: usize = 10_000_000;
 
@@ -22,21 +24,6 @@ pub enum InitKind {
     Grid,
     /// `positions = [[x, y], ...]`, world frame; exactly `count` of them.
     Explicit,
-}
-
-/// The coverage law used in the virtual rectangle (MATH.md §5.3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LawKind {
-    /// `p̃̇ = K (C̃ − p̃)`.
-    Lloyd,
-    /// `p̃̇ = (I + ∂C/∂p) K e`: the paper's decentralised one-hop law.
-    #[default]
-    TvdD1,
-    /// `p̃̇ = (I − ∂C/∂p)⁻¹ K e` by a sparse LU solve, with a conditioning safeguard.
-    TvdC,
-    /// `p̃̇_i = (I − ∂C_i/∂p_i)⁻¹ K e_i`: the paper's displayed per-agent form.
-    BlockJacobi,
 }
 
 /// The map between a physical mesh and its virtual square.
@@ -108,9 +95,11 @@ pub struct FollowersConfig {
     /// World-frame positions, required exactly when `init = "explicit"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub positions: Option<Vec<[f64; 2]>>,
-    /// Coverage law.
-    #[serde(default)]
-    pub law: LawKind,
+    /// Coverage law: the name a [`crate::CoverageLaw`] is registered under in a
+    /// [`crate::LawRegistry`]. The built-ins are `lloyd`, `tvd-d1` (default), `tvd-c` and
+    /// `block-jacobi` (MATH.md §5.3).
+    #[serde(default = "FollowersConfig::default_law")]
+    pub law: String,
     /// Coverage gain K, 1/s (> 0).
     #[serde(default = "FollowersConfig::default_gain")]
     pub gain: f64,
@@ -140,8 +129,14 @@ impl FollowersConfig {
     /// Default ZOH period, s.
     pub const DEFAULT_UPDATE_PERIOD_S: f64 = 0.005;
 
+    /// Default coverage law.
+    pub const DEFAULT_LAW: &'static str = "tvd-d1";
+
     fn default_count() -> usize {
         Self::DEFAULT_COUNT
+    }
+    fn default_law() -> String {
+        Self::DEFAULT_LAW.to_owned()
     }
     fn default_gain() -> f64 {
         Self::DEFAULT_GAIN
@@ -154,8 +149,21 @@ impl FollowersConfig {
         Self::DEFAULT_UPDATE_PERIOD_S
     }
 
-    /// Checks every value; key paths are relative to `[followers]`.
+    /// Checks every value, and that `law` names a built-in law; key paths are relative to
+    /// `[followers]`. A caller with laws of its own uses [`Self::validate_with`].
     pub fn validate(&self) -> Result<(), InvalidKey> {
+        self.validate_parameters()?;
+        check_law_name(&self.law, LawRegistry::BUILT_IN)
+    }
+
+    /// Like [`Self::validate`], with `law` checked against `registry`.
+    pub fn validate_with(&self, registry: &LawRegistry) -> Result<(), InvalidKey> {
+        self.validate_parameters()?;
+        registry.check(&self.law)
+    }
+
+    /// Checks every value except the law's name (for callers that resolve it themselves).
+    pub fn validate_parameters(&self) -> Result<(), InvalidKey> {
         if self.count == 0 || self.count > MAX_FOLLOWERS {
             return Err(InvalidKey::new("count", format!("must be in 1..={MAX_FOLLOWERS}, got {}", self.count)));
         }
@@ -233,7 +241,7 @@ impl Default for FollowersConfig {
             count: Self::DEFAULT_COUNT,
             init: InitKind::RandomInDomain,
             positions: None,
-            law: LawKind::TvdD1,
+            law: Self::DEFAULT_LAW.to_owned(),
             gain: Self::DEFAULT_GAIN,
             transform: TransformKind::Perspective,
             max_speed_mps: Self::DEFAULT_MAX_SPEED_MPS,
@@ -276,7 +284,7 @@ mod tests {
         "#;
         let cfg: FollowersConfig = toml::from_str(text).unwrap();
         cfg.validate().unwrap();
-        assert_eq!(cfg.law, LawKind::TvdC);
+        assert_eq!(cfg.law, "tvd-c");
         assert_eq!(cfg.transform, TransformKind::Bilinear);
         assert_eq!(cfg.density.components[1].weight, 1.0);
         let back: FollowersConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
@@ -287,7 +295,21 @@ mod tests {
     fn unknown_keys_are_rejected() {
         assert!(toml::from_str::<FollowersConfig>("cuont = 3").is_err());
         assert!(toml::from_str::<FollowersConfig>("[density]\nkind = \"uniform\"\nsigma = 1").is_err());
-        assert!(toml::from_str::<FollowersConfig>("law = \"tvd-x\"").is_err());
+    }
+
+    #[test]
+    fn an_unknown_law_is_named_with_the_registered_ones() {
+        let cfg: FollowersConfig = toml::from_str("law = \"magic\"").unwrap();
+        let e = cfg.validate().unwrap_err();
+        assert_eq!(e.key, "law");
+        assert_eq!(e.message, "unknown coverage law \"magic\"; registered laws: lloyd, tvd-d1, tvd-c, block-jacobi");
+        assert!(cfg.validate_parameters().is_ok());
+        let mut registry = LawRegistry::default();
+        registry.register("magic", |c: &FollowersConfig| {
+            LawRegistry::default().build(&FollowersConfig { law: "lloyd".into(), ..c.clone() })
+        });
+        assert!(cfg.validate_with(&registry).is_ok());
+        assert!(cfg.validate_with(&LawRegistry::empty()).is_err());
     }
 
     #[test]

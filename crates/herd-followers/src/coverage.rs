@@ -1,18 +1,20 @@
 //! The stateful follower controller that the integration crate drives.
 
-use crate::config::{FollowersConfig, InitKind, LawKind, MAX_FOLLOWERS};
+use crate::config::{FollowersConfig, InitKind, MAX_FOLLOWERS};
 use crate::density::Density;
 use crate::error::FollowerError;
-use crate::laws::{LawOutcome, LawSolver};
+use crate::ids::{MaybeMesh, MeshIndex};
+use crate::laws::{CoverageLaw, LawOutcome, LawRegistry, built_in, check_law_name};
 use crate::location::DomainMaps;
-use crate::voronoi::{VoronoiCells, min_split};
+use crate::model::{FollowerModel, SingleIntegrator};
+use crate::parallel::min_split;
+use crate::voronoi::VoronoiCells;
 use herd_core::{LeaderDomain, Vec2};
 use rand::Rng;
 use rayon::prelude::*;
 
 /// Generators are clipped this fraction of ℓ inside the open rectangle.
 pub const CLIP_MARGIN_FRACTION: f64 = 1e-9;
-const NO_MESH: u32 = u32::MAX;
 /// Followers per rayon task of the per-follower loops (from [`crate::PARALLEL_MIN_GENERATORS`] on).
 const PAR_LEN: usize = 1024;
 
@@ -49,47 +51,78 @@ pub struct StepReport {
     pub metrics: CoverageMetrics,
     /// `tvd-c` diagnostics.
     pub law: LawOutcome,
-    /// Followers whose world speed was saturated.
+    /// Followers whose command the motion model limited (the single integrator: saturated
+    /// world speed).
     pub saturated: usize,
 }
 
 /// Follower coverage of the leaders' domain (MATH.md §4–§6).
 ///
-/// Per coverage period: [`Coverage::update`] at the current leader state computes and holds
-/// the world velocity commands; [`Coverage::advance`] integrates them (explicit Euler) for any
-/// number of smaller steps. [`Coverage::locate_all`] and [`Coverage::evaluate`] are for
-/// recording and change neither commands nor the mesh-hysteresis state.
+/// Per coverage period: [`Coverage::update`] at the current leader state computes the desired
+/// world velocities with its [`CoverageLaw`] and hands them to its [`FollowerModel`], which
+/// holds the commands; [`Coverage::advance`] moves the followers with them (the built-in
+/// [`SingleIntegrator`]: explicit Euler) for any number of smaller steps.
+/// [`Coverage::locate_all`] and [`Coverage::evaluate`] are for recording and change neither
+/// commands nor the mesh-hysteresis state.
 #[derive(Debug)]
 pub struct Coverage {
-    law: LawKind,
+    law: Box<dyn CoverageLaw>,
+    model: Box<dyn FollowerModel>,
     gain: f64,
-    max_speed_mps: Option<f64>,
     density: Density,
     maps: DomainMaps,
     positions: Vec<Vec2>,
     velocities: Vec<Vec2>,
-    mesh_state: Vec<u32>,
-    scratch_state: Vec<u32>,
+    /// The law's world velocities before the model's `command` (reused buffer).
+    desired: Vec<Vec2>,
+    mesh_state: Vec<MaybeMesh>,
+    scratch_state: Vec<MaybeMesh>,
     locations: Vec<FollowerLocation>,
     p_virtual: Vec<Vec2>,
     offsets: Vec<Vec2>,
     generators: Vec<Vec2>,
     v_virtual: Vec<Vec2>,
     cells: VoronoiCells,
-    solver: LawSolver,
     report: StepReport,
     evaluation: CoverageMetrics,
 }
 
 impl Coverage {
     /// Validates `cfg` and places `cfg.count` followers in `domain`: uniform random in Q̃ (from
-    /// `rng`), a grid in Q̃, or the explicit world positions, mapped to the world.
+    /// `rng`), a grid in Q̃, or the explicit world positions, mapped to the world. The law is
+    /// the built-in one `cfg.law` names; the motion model is a [`SingleIntegrator`] with
+    /// `cfg.max_speed_mps`.
     pub fn new<R: Rng + ?Sized>(
         cfg: &FollowersConfig,
         domain: &dyn LeaderDomain,
         rng: &mut R,
     ) -> Result<Self, FollowerError> {
         cfg.validate()?;
+        let (law, model) = built_in_parts(cfg)?;
+        Self::place(cfg, domain, rng, law, model)
+    }
+
+    /// Like [`Coverage::new`] with a caller-supplied law and motion model (`cfg.law` and
+    /// `cfg.max_speed_mps` are then not used; every other value is validated).
+    pub fn with_parts<R: Rng + ?Sized>(
+        cfg: &FollowersConfig,
+        domain: &dyn LeaderDomain,
+        rng: &mut R,
+        law: Box<dyn CoverageLaw>,
+        model: Box<dyn FollowerModel>,
+    ) -> Result<Self, FollowerError> {
+        cfg.validate_parameters()?;
+        Self::place(cfg, domain, rng, law, model)
+    }
+
+    /// [`Self::with_parts`] after validation.
+    fn place<R: Rng + ?Sized>(
+        cfg: &FollowersConfig,
+        domain: &dyn LeaderDomain,
+        rng: &mut R,
+        law: Box<dyn CoverageLaw>,
+        model: Box<dyn FollowerModel>,
+    ) -> Result<Self, FollowerError> {
         let mut maps = DomainMaps::new(cfg.transform);
         maps.rebuild(domain)?;
         let rect = maps.rect();
@@ -113,10 +146,10 @@ impl Coverage {
                 virt.iter().map(|&p| maps.to_world(maps.mesh_of_u(p.x), p).unwrap_or(p)).collect()
             }
         };
-        let mut me = Self::with_maps(cfg, maps, positions)?;
+        let mut me = Self::with_maps(cfg, maps, positions, law, model)?;
         if !virt.is_empty() {
             for (s, p) in me.mesh_state.iter_mut().zip(&virt) {
-                *s = me.maps.mesh_of_u(p.x) as u32;
+                *s = MaybeMesh::some(MeshIndex::new(me.maps.mesh_of_u(p.x)));
             }
         }
         Ok(me)
@@ -129,41 +162,61 @@ impl Coverage {
         domain: &dyn LeaderDomain,
         positions: Vec<Vec2>,
     ) -> Result<Self, FollowerError> {
+        let (law, model) = built_in_parts(cfg)?;
+        Self::from_world_positions_with_parts(cfg, domain, positions, law, model)
+    }
+
+    /// Like [`Coverage::from_world_positions`] with a caller-supplied law and motion model
+    /// (`cfg.law` and `cfg.max_speed_mps` are then not used).
+    pub fn from_world_positions_with_parts(
+        cfg: &FollowersConfig,
+        domain: &dyn LeaderDomain,
+        positions: Vec<Vec2>,
+        law: Box<dyn CoverageLaw>,
+        model: Box<dyn FollowerModel>,
+    ) -> Result<Self, FollowerError> {
         let cfg = FollowersConfig {
             count: positions.len().clamp(1, MAX_FOLLOWERS),
             init: InitKind::RandomInDomain,
             positions: None,
             ..cfg.clone()
         };
-        cfg.validate()?;
+        cfg.validate_parameters()?;
         if positions.is_empty() || positions.len() > MAX_FOLLOWERS {
             return Err(FollowerError::PositionCount { given: positions.len(), expected: cfg.count });
         }
         let mut maps = DomainMaps::new(cfg.transform);
         maps.rebuild(domain)?;
-        Self::with_maps(&cfg, maps, positions)
+        Self::with_maps(&cfg, maps, positions, law, model)
     }
 
-    fn with_maps(cfg: &FollowersConfig, maps: DomainMaps, positions: Vec<Vec2>) -> Result<Self, FollowerError> {
+    fn with_maps(
+        cfg: &FollowersConfig,
+        maps: DomainMaps,
+        positions: Vec<Vec2>,
+        law: Box<dyn CoverageLaw>,
+        mut model: Box<dyn FollowerModel>,
+    ) -> Result<Self, FollowerError> {
         let n = positions.len();
         check_finite(&positions)?;
+        model.init(&positions)?;
         let mut me = Self {
-            law: cfg.law,
+            law,
+            model,
             gain: cfg.gain,
-            max_speed_mps: cfg.max_speed_mps.is_finite().then_some(cfg.max_speed_mps),
             density: Density::from_config(&cfg.density),
             maps,
             positions,
             velocities: vec![Vec2::zeros(); n],
-            mesh_state: vec![NO_MESH; n],
-            scratch_state: vec![NO_MESH; n],
+            desired: vec![Vec2::zeros(); n],
+            mesh_state: vec![MaybeMesh::NONE; n],
+            scratch_state: vec![MaybeMesh::NONE; n],
             locations: Vec::with_capacity(n),
             p_virtual: Vec::with_capacity(n),
             offsets: Vec::with_capacity(n),
             generators: Vec::with_capacity(n),
             v_virtual: vec![Vec2::zeros(); n],
             cells: VoronoiCells::new(),
-            solver: LawSolver::new(),
             report: StepReport::default(),
             evaluation: CoverageMetrics::default(),
         };
@@ -171,6 +224,32 @@ impl Coverage {
         me.locate_into(&mut state);
         me.mesh_state = state;
         Ok(me)
+    }
+
+    /// The name of the coverage law in use.
+    pub fn law_name(&self) -> &str {
+        self.law.name()
+    }
+
+    /// The name of the motion model in use.
+    pub fn model_name(&self) -> &str {
+        self.model.name()
+    }
+
+    /// Replaces the held world velocity commands until the next [`Coverage::update`]: the
+    /// motion model's `command` applies to them as to the law's (the single integrator's speed
+    /// limit). `velocities_world` must hold one finite velocity per follower; on an error the
+    /// held commands are unchanged.
+    pub fn set_commands(&mut self, velocities_world: &[Vec2]) -> Result<(), FollowerError> {
+        if velocities_world.len() != self.positions.len() {
+            return Err(FollowerError::CommandCount { given: velocities_world.len(), expected: self.positions.len() });
+        }
+        if let Some(index) = velocities_world.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
+            let v = velocities_world[index];
+            return Err(FollowerError::NonFiniteCommand { index, vx: v.x, vy: v.y });
+        }
+        self.model.command(&self.positions, velocities_world, &mut self.velocities);
+        Ok(())
     }
 
     /// Replaces the density (e.g. a custom quadrature order).
@@ -232,32 +311,18 @@ impl Coverage {
         let outside = self.locate_into(&mut state);
         self.mesh_state = state;
         let rect = self.maps.rect();
-        self.cells.compute(&self.generators, rect, &self.density, self.law != LawKind::Lloyd)?;
-        let law = self.solver.apply(self.law, self.gain, &self.cells, &mut self.v_virtual);
-        let (gain, max_speed, maps) = (self.gain, self.max_speed_mps, &self.maps);
+        self.cells.compute(&self.generators, rect, &self.density, self.law.needs_jacobian())?;
+        let law = self.law.velocities(self.gain, &self.cells, &mut self.v_virtual);
+        let (gain, maps) = (self.gain, &self.maps);
         let generators = self.cells.generators();
         type Row<'a> = (((((&'a mut Vec2, &'a FollowerLocation), &'a Vec2), &'a Vec2), &'a Vec2), &'a Vec2);
         let map_back = |(((((v, loc), p_v), v_v), g), off): Row<'_>| {
             // Clipped or separated generators: pull the follower to its generator.
             let v_v = v_v + (g - p_v) * gain;
             let map = maps.map(loc.map_mesh - 1).expect("locate_into returns valid meshes");
-            let mut w = map.world_velocity(*p_v, v_v) - off * gain;
-            let mut saturated = 0;
-            if let Some(vmax) = max_speed {
-                let s = w.norm();
-                if s > vmax {
-                    w *= vmax / s;
-                    saturated = 1;
-                }
-            }
-            if !(w.x.is_finite() && w.y.is_finite()) {
-                w = Vec2::zeros();
-            }
-            *v = w;
-            saturated
+            *v = map.world_velocity(*p_v, v_v) - off * gain;
         };
-        let saturated: usize = self
-            .velocities
+        self.desired
             .par_iter_mut()
             .zip(&self.locations)
             .zip(&self.p_virtual)
@@ -265,20 +330,19 @@ impl Coverage {
             .zip(generators)
             .zip(&self.offsets)
             .with_min_len(min_split(self.positions.len(), PAR_LEN))
-            .map(map_back)
-            .sum();
+            .for_each(map_back);
+        let saturated = self.model.command(&self.positions, &self.desired, &mut self.velocities);
         self.report = StepReport { metrics: self.metrics(outside), law, saturated };
         Ok(&self.report)
     }
 
-    /// Explicit Euler with the held commands: `p += dt ṗ`.
+    /// Moves the followers by `dt_s` with the held commands, through the motion model (the
+    /// single integrator: explicit Euler `p += dt ṗ`).
     pub fn advance(&mut self, dt_s: f64) -> Result<(), FollowerError> {
         if !(dt_s.is_finite() && dt_s >= 0.0) {
             return Err(FollowerError::BadTimeStep(dt_s));
         }
-        for (p, v) in self.positions.iter_mut().zip(&self.velocities) {
-            *p += v * dt_s;
-        }
+        self.model.advance(&mut self.positions, &mut self.velocities, dt_s);
         Ok(())
     }
 
@@ -326,7 +390,7 @@ impl Coverage {
 
     /// Fills locations, virtual positions, offsets and clipped generators; returns the number
     /// of followers outside. `state` is the hysteresis memory, updated in place.
-    fn locate_into(&mut self, state: &mut [u32]) -> usize {
+    fn locate_into(&mut self, state: &mut [MaybeMesh]) -> usize {
         let rect = self.maps.rect();
         let margin = CLIP_MARGIN_FRACTION * self.maps.spacing();
         let n = self.positions.len();
@@ -337,11 +401,10 @@ impl Coverage {
         self.generators.resize(n, Vec2::zeros());
         let maps = &self.maps;
         type Row<'a> =
-            (((((&'a Vec2, &'a mut u32), &'a mut FollowerLocation), &'a mut Vec2), &'a mut Vec2), &'a mut Vec2);
+            (((((&'a Vec2, &'a mut MaybeMesh), &'a mut FollowerLocation), &'a mut Vec2), &'a mut Vec2), &'a mut Vec2);
         let locate = |(((((p, s), out), p_v), off), g): Row<'_>| {
-            let prev = (*s != NO_MESH).then_some(*s as usize);
-            let loc = maps.locate(*p, prev);
-            *s = loc.mesh as u32;
+            let loc = maps.locate(*p, s.get().map(MeshIndex::index));
+            *s = MaybeMesh::some(MeshIndex::new(loc.mesh));
             *out = FollowerLocation {
                 mesh: if loc.inside { loc.mesh + 1 } else { 0 },
                 map_mesh: loc.mesh + 1,
@@ -372,8 +435,17 @@ fn check_finite(positions: &[Vec2]) -> Result<(), FollowerError> {
     }
 }
 
+type Parts = (Box<dyn CoverageLaw>, Box<dyn FollowerModel>);
+
+/// The built-in law `cfg.law` names and a [`SingleIntegrator`] with `cfg.max_speed_mps`.
+fn built_in_parts(cfg: &FollowersConfig) -> Result<Parts, FollowerError> {
+    check_law_name(&cfg.law, LawRegistry::BUILT_IN)?;
+    let law = built_in(&cfg.law).expect("every name in LawRegistry::BUILT_IN has a built-in law");
+    Ok((law, Box::new(SingleIntegrator::from_config(cfg))))
+}
+
 /// `n` cell centres of a near-square grid over `[0, width] × [0, height]`, row by row.
-pub fn grid_points(n: usize, width: f64, height: f64) -> impl Iterator<Item = Vec2> {
+pub(crate) fn grid_points(n: usize, width: f64, height: f64) -> impl Iterator<Item = Vec2> {
     let cols = ((n as f64 * width / height).sqrt().round() as usize).clamp(1, n.max(1));
     let rows = n.div_ceil(cols).max(1);
     (0..n).map(move |k| {

@@ -5,33 +5,43 @@
 //! triangulation is almost always still a valid triangulation of the moved points, and only a
 //! handful of its edges stop being Delaunay. [`Triangulation::update`] therefore
 //!
-//! 1. moves the vertices and checks, with the exact `orient2d` predicate, that every triangle
-//!    is still strictly counter-clockwise. The hull is the fixed square of four far "ghost"
-//!    points around the rectangle (every generator lies inside it), so this check alone proves
-//!    the moved mesh is still a triangulation of the same point set;
-//! 2. restores the Delaunay property by Lawson edge flips driven by the exact `incircle`
+//! 1. moves the vertices and checks, with the exact `orient2d` predicate (a parallel scan),
+//!    that every triangle is still strictly counter-clockwise. The hull is the fixed square of
+//!    four far "ghost" points around the rectangle (every generator lies inside it), so this
+//!    check alone proves the moved mesh is still a triangulation of the same point set;
+//! 2. when some triangle turned over, holds back the moved vertices of the inverted triangles
+//!    at their old positions (transitively, until nothing is inverted), and after step 3
+//!    relocates each of them: flips its star down to three triangles, dissolves it, and
+//!    re-inserts it at its new position (walk, split, flips);
+//! 3. restores the Delaunay property by Lawson edge flips driven by the exact `incircle`
 //!    predicate (an illegal edge of a valid triangulation is always flippable, and the flips end
 //!    at a Delaunay triangulation);
-//! 3. falls back to `spade`'s bulk load whenever step 1 fails (a triangle inverted or became
-//!    degenerate), on the first call, and when the point count or rectangle changes.
+//! 4. rebuilds from scratch with `spade`'s bulk load only on the first call, when the point
+//!    count or the rectangle changes, when more than [`MAX_RELOCATED`] vertices would need
+//!    relocating, or in a degenerate case of the relocation (a vertex on another vertex or on
+//!    the hull, a star that cannot be flipped down).
 //!
 //! The mesh is stored as flat half-edge arrays (three per triangle, `delaunator` style): half-edge
-//! `e` runs from `tri[e]` to `tri[next(e)]` with its triangle on the left, and `twin[e]` is the
+//! `e` runs from `tri[e]` to `tri[e.next()]` with its triangle on the left, and `twin[e]` is the
 //! opposite half-edge. At each rebuild the vertices are renumbered along a Morton (Z-order)
 //! curve and the triangles sorted by their lowest vertex, so that walking the mesh in vertex
 //! order touches memory that is close together (the generators' own ids are random in space).
-//! Internal vertex `k` is generator `external(k)`; the ghosts are `n .. n + 4`. All buffers are
+//! Internal vertex `k` is generator `ext_of_int[k]`; the ghosts are `n .. n + 4`. Vertices,
+//! half-edges and generators have their own index types (`ids`). All buffers are
 //! reused; a repair allocates nothing once warm.
+//!
+//! This module knows nothing of the cells built on it: it depends only on the rectangle, the
+//! index types, the buffer and thread policies and the error type.
 
+use crate::buffers::headroom;
 use crate::error::FollowerError;
-use crate::voronoi::{Rect, min_split};
+use crate::ids::{GeneratorId, HalfEdge, Twin, VertexId};
+use crate::parallel::min_split;
+use crate::rect::Rect;
 use herd_core::Vec2;
 use rayon::prelude::*;
 use robust::{Coord, incircle, orient2d};
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation as _};
-
-/// Marks a half-edge on the hull (no twin).
-pub(crate) const NONE: u32 = u32::MAX;
 
 /// Generators one repair may relocate (remove and re-insert) before it rebuilds instead.
 pub(crate) const MAX_RELOCATED: usize = 256;
@@ -41,16 +51,6 @@ const SCAN_CHUNK: usize = 2048;
 
 /// Number of ghost points appended after the generators.
 pub(crate) const GHOSTS: usize = 4;
-
-#[inline]
-pub(crate) fn next(e: u32) -> u32 {
-    if e % 3 == 2 { e - 2 } else { e + 1 }
-}
-
-#[inline]
-pub(crate) fn prev(e: u32) -> u32 {
-    if e.is_multiple_of(3) { e + 2 } else { e - 1 }
-}
 
 #[inline]
 fn coord(p: Vec2) -> Coord<f64> {
@@ -101,30 +101,30 @@ pub struct TriangulationStats {
 /// A Delaunay triangulation of `n` generators plus [`GHOSTS`] ghost points.
 #[derive(Debug, Default)]
 pub(crate) struct Triangulation {
-    /// Vertex positions: the generators, then the ghosts.
+    /// Vertex positions: the generators (internal order), then the ghosts.
     pos: Vec<Vec2>,
-    /// Three vertex ids per triangle, counter-clockwise.
-    tri: Vec<u32>,
-    /// Opposite half-edge, or [`NONE`] on the hull.
-    twin: Vec<u32>,
+    /// Three vertices per triangle, counter-clockwise.
+    tri: Vec<VertexId>,
+    /// Opposite half-edge, or none on the hull.
+    twin: Vec<Twin>,
     /// One half-edge leaving each vertex.
-    out_edge: Vec<u32>,
-    /// Generator id of each internal vertex (length n).
-    ext_of_int: Vec<u32>,
-    /// Internal vertex of each generator id (length n).
-    int_of_ext: Vec<u32>,
+    out_edge: Vec<HalfEdge>,
+    /// Generator of each internal vertex (length n).
+    ext_of_int: Vec<GeneratorId>,
+    /// Internal vertex of each generator (length n).
+    int_of_ext: Vec<VertexId>,
     /// The generators' new positions in internal order (repair scratch).
     target: Vec<Vec2>,
     n: usize,
     rect: Option<Rect>,
     valid: bool,
-    stack: Vec<u32>,
+    stack: Vec<HalfEdge>,
     /// Illegal edges found by the scan, per chunk of triangles.
-    candidates: Vec<Vec<u32>>,
+    candidates: Vec<Vec<HalfEdge>>,
     /// Generator positions before the current repair.
     old: Vec<Vec2>,
     /// Generators held back for relocation by the current repair.
-    held: Vec<u32>,
+    held: Vec<VertexId>,
     stats: TriangulationStats,
     rebuilds: usize,
     repairs: usize,
@@ -139,6 +139,30 @@ pub(crate) enum Update {
 }
 
 impl Triangulation {
+    /// The position of vertex `v`.
+    #[inline]
+    fn at(&self, v: VertexId) -> Coord<f64> {
+        coord(self.pos[v.index()])
+    }
+
+    /// The position of the vertex half-edge `h` leaves.
+    #[inline]
+    fn from(&self, h: HalfEdge) -> Coord<f64> {
+        self.at(self.tri[h.index()])
+    }
+
+    /// The vertex half-edge `h` leaves.
+    #[inline]
+    fn origin(&self, h: HalfEdge) -> VertexId {
+        self.tri[h.index()]
+    }
+
+    /// The opposite half-edge of `h`, if any.
+    #[inline]
+    fn twin_of(&self, h: HalfEdge) -> Option<HalfEdge> {
+        self.twin[h.index()].get()
+    }
+
     /// Makes the triangulation the Delaunay triangulation of `points` (inside `rect`) and the
     /// ghosts, by repair when possible. On [`Update::Merged`] the missing generator ids are in
     /// `missing` and the triangulation is unusable until the next successful update.
@@ -146,13 +170,13 @@ impl Triangulation {
         &mut self,
         points: &[Vec2],
         rect: Rect,
-        missing: &mut Vec<u32>,
+        missing: &mut Vec<GeneratorId>,
     ) -> Result<Update, FollowerError> {
         let n = points.len();
         if self.valid && self.n == n && self.rect == Some(rect) {
             let mut target = std::mem::take(&mut self.target);
             target.clear();
-            target.extend(self.ext_of_int.iter().map(|&e| points[e as usize]));
+            target.extend(self.ext_of_int.iter().map(|&e| points[e.index()]));
             let repaired = self.repair(&target);
             self.target = target;
             if repaired {
@@ -188,7 +212,7 @@ impl Triangulation {
                     return false;
                 }
                 for k in before..self.held.len() {
-                    let v = self.held[k] as usize;
+                    let v = self.held[k].index();
                     self.pos[v] = self.old[v];
                 }
             }
@@ -196,7 +220,7 @@ impl Triangulation {
         let mut flips = self.legalize_all();
         let mut held = std::mem::take(&mut self.held);
         for &v in &held {
-            match self.relocate(v, target[v as usize]) {
+            match self.relocate(v, target[v.index()]) {
                 Some(f) => flips += f,
                 None => {
                     self.held = held;
@@ -216,15 +240,14 @@ impl Triangulation {
     /// not strictly counter-clockwise. Held vertices are back at their old positions, so a
     /// triangle stays bad only while one of its vertices is moved and not held.
     fn collect_inverted(&mut self) {
-        let n = self.n as u32;
+        let n = self.n;
         for t in 0..self.tri.len() / 3 {
             let [a, b, c] = [self.tri[3 * t], self.tri[3 * t + 1], self.tri[3 * t + 2]];
-            let p = |v: u32| coord(self.pos[v as usize]);
-            if orient2d(p(a), p(b), p(c)) > 0.0 {
+            if orient2d(self.at(a), self.at(b), self.at(c)) > 0.0 {
                 continue;
             }
             for v in [a, b, c] {
-                if v < n && self.pos[v as usize] != self.old[v as usize] && !self.held.contains(&v) {
+                if v.index() < n && self.pos[v.index()] != self.old[v.index()] && !self.held.contains(&v) {
                     self.held.push(v);
                 }
             }
@@ -233,31 +256,25 @@ impl Triangulation {
 
     /// Removes vertex `v` from the mesh and inserts it again at `to`, keeping the mesh
     /// Delaunay. Returns the number of flips, or None in a degenerate case.
-    fn relocate(&mut self, v: u32, to: Vec2) -> Option<usize> {
+    fn relocate(&mut self, v: VertexId, to: Vec2) -> Option<usize> {
         let mut flips = 0;
         // Flip the star of v down to three triangles.
         self.stack.clear();
         loop {
-            let e0 = self.out_edge[v as usize];
+            let e0 = self.out_edge[v.index()];
             let mut e = e0;
             let mut degree = 0;
             let mut flippable = None;
             loop {
                 degree += 1;
-                let f = self.twin[e as usize];
-                if f == NONE {
-                    return None;
-                }
+                let f = self.twin_of(e)?;
                 // e = v → w in (v, w, x); twin w → v in (w, v, y); flip gives (x, v, y), (y, w, x).
-                let p = |h: u32| coord(self.pos[self.tri[h as usize] as usize]);
-                let (w, x, y, vv) = (p(next(e)), p(prev(e)), p(prev(f)), p(e));
+                let (w, x, y, vv) = (self.from(e.next()), self.from(e.prev()), self.from(f.prev()), self.from(e));
                 if flippable.is_none() && orient2d(y, w, x) > 0.0 && orient2d(x, vv, y) > 0.0 {
                     flippable = Some(e);
                 }
-                e = self.twin[prev(e) as usize];
-                if e == NONE {
-                    return None; // a hull vertex (never a generator: the hull is the ghosts)
-                }
+                // None: a hull vertex (never a generator: the hull is the ghosts).
+                e = self.twin_of(e.prev())?;
                 if e == e0 || degree > self.tri.len() {
                     break;
                 }
@@ -269,26 +286,26 @@ impl Triangulation {
             flips += 1;
         }
         // Dissolve the three triangles (v, w0, w1), (v, w1, w2), (v, w2, w0) into (w0, w1, w2).
-        let e0 = self.out_edge[v as usize];
-        let e1 = self.twin[prev(e0) as usize];
-        let e2 = self.twin[prev(e1) as usize];
-        let (t0, t1, t2) = (e0 - e0 % 3, e1 - e1 % 3, e2 - e2 % 3);
-        let (w0, w1, w2) = (self.tri[next(e0) as usize], self.tri[next(e1) as usize], self.tri[next(e2) as usize]);
+        let e0 = self.out_edge[v.index()];
+        let e1 = self.twin_of(e0.prev())?;
+        let e2 = self.twin_of(e1.prev())?;
+        let (t0, t1, t2) = (e0.first(), e1.first(), e2.first());
+        let (w0, w1, w2) = (self.origin(e0.next()), self.origin(e1.next()), self.origin(e2.next()));
         // Outer half-edges: w0 → w1 in t0 is next(e0); w1 → w2 in t1 is next(e1); w2 → w0 in t2.
-        let outer = [self.twin[next(e0) as usize], self.twin[next(e1) as usize], self.twin[next(e2) as usize]];
-        self.tri[t0 as usize..t0 as usize + 3].copy_from_slice(&[w0, w1, w2]);
-        self.link(&[(t0, outer[0]), (t0 + 1, outer[1]), (t0 + 2, outer[2])]);
-        self.out_edge[w0 as usize] = t0;
-        self.out_edge[w1 as usize] = t0 + 1;
-        self.out_edge[w2 as usize] = t0 + 2;
+        let outer = [self.twin[e0.next().index()], self.twin[e1.next().index()], self.twin[e2.next().index()]];
+        self.set_triangle(t0, [w0, w1, w2]);
+        self.link(&[(t0, outer[0]), (t0.at(1), outer[1]), (t0.at(2), outer[2])]);
+        self.out_edge[w0.index()] = t0;
+        self.out_edge[w1.index()] = t0.at(1);
+        self.out_edge[w2.index()] = t0.at(2);
         // Slots t1 and t2 are free now (re-used by the insertion below): forget their edges.
-        self.stack.retain(|&h| h / 3 != t1 / 3 && h / 3 != t2 / 3);
-        self.stack.extend_from_slice(&[t0, t0 + 1, t0 + 2]);
+        self.stack.retain(|&h| h.triangle() != t1.triangle() && h.triangle() != t2.triangle());
+        self.stack.extend_from_slice(&[t0, t0.at(1), t0.at(2)]);
         flips += self.legalize_stack();
         // Insert v at `to`: walk from a triangle next to w0 to the one holding `to`.
-        self.pos[v as usize] = to;
+        self.pos[v.index()] = to;
         let q = coord(to);
-        let mut t = self.out_edge[w0 as usize] / 3 * 3;
+        let mut t = self.out_edge[w0.index()].first();
         let mut steps = 0;
         let (t, on_edge) = loop {
             steps += 1;
@@ -298,15 +315,10 @@ impl Triangulation {
             let mut moved = false;
             let mut on_edge = None;
             for k in 0..3 {
-                let h = t + (k + steps as u32) % 3;
-                let p = |h: u32| coord(self.pos[self.tri[h as usize] as usize]);
-                let o = orient2d(p(h), p(next(h)), q);
+                let h = t.at((k + steps as u32) % 3);
+                let o = orient2d(self.from(h), self.from(h.next()), q);
                 if o < 0.0 {
-                    let f = self.twin[h as usize];
-                    if f == NONE {
-                        return None;
-                    }
-                    t = f - f % 3;
+                    t = self.twin_of(h)?.first();
                     moved = true;
                     break;
                 }
@@ -322,39 +334,40 @@ impl Triangulation {
             }
         };
         if let Some(h) = on_edge {
-            if self.twin[h as usize] == NONE {
-                return None; // on the hull: cannot happen inside the ghost square
-            }
-            self.split_edge(h, v, [t1, t2]);
+            // No twin: on the hull, which cannot happen inside the ghost square.
+            let f = self.twin_of(h)?;
+            self.split_edge(h, f, v, [t1, t2]);
             return Some(flips + self.legalize_stack());
         }
         // Split (a, b, c) into (a, b, v), (b, c, v), (c, a, v) in slots t, t1, t2.
-        let (a, b, c) = (self.tri[t as usize], self.tri[t as usize + 1], self.tri[t as usize + 2]);
-        let outer = [self.twin[t as usize], self.twin[t as usize + 1], self.twin[t as usize + 2]];
-        self.tri[t as usize..t as usize + 3].copy_from_slice(&[a, b, v]);
-        self.tri[t1 as usize..t1 as usize + 3].copy_from_slice(&[b, c, v]);
-        self.tri[t2 as usize..t2 as usize + 3].copy_from_slice(&[c, a, v]);
-        self.link(&[
-            (t, outer[0]),
-            (t + 1, t1 + 2),
-            (t + 2, t2 + 1),
-            (t1, outer[1]),
-            (t1 + 1, t2 + 2),
-            (t1 + 2, t + 1),
-            (t2, outer[2]),
-            (t2 + 1, t + 2),
-            (t2 + 2, t1 + 1),
-        ]);
-        self.out_edge[a as usize] = t;
-        self.out_edge[b as usize] = t1;
-        self.out_edge[c as usize] = t2;
-        self.out_edge[v as usize] = t + 2;
+        let (a, b, c) = (self.origin(t), self.origin(t.at(1)), self.origin(t.at(2)));
+        let outer = [self.twin[t.index()], self.twin[t.at(1).index()], self.twin[t.at(2).index()]];
+        self.set_triangle(t, [a, b, v]);
+        self.set_triangle(t1, [b, c, v]);
+        self.set_triangle(t2, [c, a, v]);
+        self.link(&[(t, outer[0]), (t1, outer[1]), (t2, outer[2])]);
+        self.link_pairs(&[(t.at(1), t1.at(2)), (t.at(2), t2.at(1)), (t1.at(1), t2.at(2))]);
+        self.out_edge[a.index()] = t;
+        self.out_edge[b.index()] = t1;
+        self.out_edge[c.index()] = t2;
+        self.out_edge[v.index()] = t.at(2);
         self.stack.extend_from_slice(&[t, t1, t2]);
         flips += self.legalize_stack();
         Some(flips)
     }
 
-    fn rebuild(&mut self, points: &[Vec2], rect: Rect, missing: &mut Vec<u32>) -> Result<Update, FollowerError> {
+    /// Writes the three vertices of the triangle whose first half-edge is `t`.
+    #[inline]
+    fn set_triangle(&mut self, t: HalfEdge, vertices: [VertexId; 3]) {
+        self.tri[t.index()..t.index() + 3].copy_from_slice(&vertices);
+    }
+
+    fn rebuild(
+        &mut self,
+        points: &[Vec2],
+        rect: Rect,
+        missing: &mut Vec<GeneratorId>,
+    ) -> Result<Update, FollowerError> {
         self.valid = false;
         self.rebuilds += 1;
         self.stats = TriangulationStats { rebuilt: true, flips: 0, relocated: 0 };
@@ -374,14 +387,14 @@ impl Triangulation {
             .collect();
         keyed.sort_unstable();
         self.ext_of_int.clear();
-        self.ext_of_int.extend(keyed.iter().map(|k| *k as u32));
+        self.ext_of_int.extend(keyed.iter().map(|k| GeneratorId::new(*k as u32 as usize)));
         self.int_of_ext.clear();
-        self.int_of_ext.resize(n, 0);
+        self.int_of_ext.resize(n, VertexId::default());
         for (k, &e) in self.ext_of_int.iter().enumerate() {
-            self.int_of_ext[e as usize] = k as u32;
+            self.int_of_ext[e.index()] = VertexId::new(k);
         }
         self.pos.clear();
-        self.pos.extend(self.ext_of_int.iter().map(|&e| points[e as usize]));
+        self.pos.extend(self.ext_of_int.iter().map(|&e| points[e.index()]));
         let c = Vec2::new(0.5 * rect.width, 0.5 * rect.height);
         let d = 10.0 * (rect.width + rect.height);
         for off in [(d, 0.0), (0.0, d), (-d, 0.0), (0.0, -d)] {
@@ -389,8 +402,7 @@ impl Triangulation {
         }
         let sites: Vec<Site> =
             self.pos.iter().enumerate().map(|(i, p)| Site { pos: Point2::new(p.x, p.y), id: i as u32 }).collect();
-        let dt = DelaunayTriangulation::<Site>::bulk_load(sites)
-            .map_err(|e| FollowerError::Triangulation(format!("{e:?}")))?;
+        let dt = DelaunayTriangulation::<Site>::bulk_load(sites)?;
         missing.clear();
         if dt.num_vertices() < n + GHOSTS {
             let mut seen = vec![false; n + GHOSTS];
@@ -415,12 +427,12 @@ impl Triangulation {
         self.tri.clear();
         self.tri.reserve(3 * faces.len());
         self.twin.clear();
-        self.twin.resize(3 * faces.len(), NONE);
-        let mut of_spade_edge = vec![NONE; dt.num_directed_edges()];
+        self.twin.resize(3 * faces.len(), Twin::NONE);
+        let mut of_spade_edge = vec![Twin::NONE; dt.num_directed_edges()];
         for (t, (_, vs, es)) in faces.iter().enumerate() {
-            self.tri.extend_from_slice(vs);
+            self.tri.extend(vs.iter().map(|&v| VertexId::new(v as usize)));
             for (k, &(e, _)) in es.iter().enumerate() {
-                of_spade_edge[e] = (3 * t + k) as u32;
+                of_spade_edge[e] = Twin::some(HalfEdge::new(3 * t + k));
             }
         }
         for (t, (_, _, es)) in faces.iter().enumerate() {
@@ -428,13 +440,16 @@ impl Triangulation {
                 self.twin[3 * t + k] = of_spade_edge[rev];
             }
         }
+        // Every vertex must leave some half-edge: checked below by tri[out_edge[v]] == v.
         self.out_edge.clear();
-        self.out_edge.resize(n + GHOSTS, NONE);
+        self.out_edge.resize(n + GHOSTS, HalfEdge::default());
         for (e, &v) in self.tri.iter().enumerate() {
-            self.out_edge[v as usize] = e as u32;
+            self.out_edge[v.index()] = HalfEdge::new(e);
         }
-        if self.out_edge.contains(&NONE) || !self.all_ccw() {
-            return Err(FollowerError::Triangulation("spade returned a triangulation that misses a vertex".into()));
+        let complete = !self.tri.is_empty()
+            && self.out_edge.iter().enumerate().all(|(v, &e)| self.tri[e.index()] == VertexId::new(v));
+        if !complete || !self.all_ccw() {
+            return Err(FollowerError::TriangulationIncomplete { vertices: n + GHOSTS });
         }
         self.valid = true;
         Ok(Update::Ready)
@@ -443,9 +458,9 @@ impl Triangulation {
     /// True when every triangle is strictly counter-clockwise (exact predicate).
     fn all_ccw(&self) -> bool {
         let pos = &self.pos;
-        let ccw = |t: &[u32]| {
+        let ccw = |t: &[VertexId]| {
             t.chunks_exact(3).all(|t| {
-                let [a, b, c] = [t[0], t[1], t[2]].map(|v| coord(pos[v as usize]));
+                let [a, b, c] = [t[0], t[1], t[2]].map(|v| coord(pos[v.index()]));
                 orient2d(a, b, c) > 0.0
             })
         };
@@ -460,13 +475,12 @@ impl Triangulation {
         let mut candidates = std::mem::take(&mut self.candidates);
         candidates.resize_with(chunks, Vec::new);
         let me = &*self;
-        let scan = |(k, found): (usize, &mut Vec<u32>)| {
+        let scan = |(k, found): (usize, &mut Vec<HalfEdge>)| {
             found.clear();
             found.reserve(64);
             let start = k * 3 * SCAN_CHUNK;
-            for e in start as u32..(start + 3 * SCAN_CHUNK).min(half_edges) as u32 {
-                let f = me.twin[e as usize];
-                if f != NONE && e < f && me.illegal(e) {
+            for e in (start..(start + 3 * SCAN_CHUNK).min(half_edges)).map(HalfEdge::new) {
+                if me.twin_of(e).is_some_and(|f| e < f) && me.illegal(e) {
                     found.push(e);
                 }
             }
@@ -477,74 +491,68 @@ impl Triangulation {
             for &e in found.iter() {
                 flips += self.legalize(e);
             }
-            crate::voronoi::headroom(found);
+            headroom(found);
         }
         self.candidates = candidates;
         self.stack.reserve(256);
-        crate::voronoi::headroom(&mut self.stack);
+        headroom(&mut self.stack);
         flips
     }
 
-    fn illegal(&self, e: u32) -> bool {
-        let f = self.twin[e as usize];
-        if f == NONE {
-            return false;
-        }
-        let p = |h: u32| coord(self.pos[self.tri[h as usize] as usize]);
+    fn illegal(&self, e: HalfEdge) -> bool {
+        let Some(f) = self.twin_of(e) else { return false };
         // Triangle (a, b, c) on the left of e = a → b; d opposite across it.
-        incircle(p(e), p(next(e)), p(prev(e)), p(prev(f))) > 0.0
+        incircle(self.from(e), self.from(e.next()), self.from(e.prev()), self.from(f.prev())) > 0.0
     }
 
-    fn legalize(&mut self, start: u32) -> usize {
+    fn legalize(&mut self, start: HalfEdge) -> usize {
         self.stack.clear();
         self.stack.push(start);
         self.legalize_stack()
     }
 
-    /// Sets `twin[h] = o` and `twin[o] = h` for each pair (o may be [`NONE`]).
-    fn link(&mut self, pairs: &[(u32, u32)]) {
+    /// Sets `twin[h] = o` and, when `o` is some half-edge, `twin[o] = h`, for each pair.
+    fn link(&mut self, pairs: &[(HalfEdge, Twin)]) {
         for &(h, o) in pairs {
-            self.twin[h as usize] = o;
-            if o != NONE {
-                self.twin[o as usize] = h;
+            self.twin[h.index()] = o;
+            if let Some(o) = o.get() {
+                self.twin[o.index()] = Twin::some(h);
             }
         }
     }
 
-    /// Inserts vertex `q` on the edge of half-edge `h` (a → b in (a, b, c), twin b → a in
-    /// (b, a, d)): four triangles (b, c, q), (c, a, q), (a, d, q), (d, b, q) in the two old
-    /// slots and the two `free` ones; their outer edges go on the stack.
-    fn split_edge(&mut self, h: u32, q: u32, free: [u32; 2]) {
-        let f = self.twin[h as usize];
-        let (t, u) = (h - h % 3, f - f % 3);
+    /// Makes the half-edges of each pair each other's twin.
+    fn link_pairs(&mut self, pairs: &[(HalfEdge, HalfEdge)]) {
+        for &(h, o) in pairs {
+            self.twin[h.index()] = Twin::some(o);
+            self.twin[o.index()] = Twin::some(h);
+        }
+    }
+
+    /// Inserts vertex `q` on the edge of half-edge `h` (a → b in (a, b, c); its twin `f` is
+    /// b → a in (b, a, d)): four triangles (b, c, q), (c, a, q), (a, d, q), (d, b, q) in the two
+    /// old slots and the two `free` ones; their outer edges go on the stack.
+    fn split_edge(&mut self, h: HalfEdge, f: HalfEdge, q: VertexId, free: [HalfEdge; 2]) {
+        let (t, u) = (h.first(), f.first());
         let [t1, t2] = free;
-        let (a, b, c, d) =
-            (self.tri[h as usize], self.tri[next(h) as usize], self.tri[prev(h) as usize], self.tri[prev(f) as usize]);
+        let (a, b, c, d) = (self.origin(h), self.origin(h.next()), self.origin(h.prev()), self.origin(f.prev()));
         let outer = [
-            self.twin[next(h) as usize],
-            self.twin[prev(h) as usize],
-            self.twin[next(f) as usize],
-            self.twin[prev(f) as usize],
+            self.twin[h.next().index()],
+            self.twin[h.prev().index()],
+            self.twin[f.next().index()],
+            self.twin[f.prev().index()],
         ];
-        self.tri[t as usize..t as usize + 3].copy_from_slice(&[b, c, q]);
-        self.tri[t1 as usize..t1 as usize + 3].copy_from_slice(&[c, a, q]);
-        self.tri[u as usize..u as usize + 3].copy_from_slice(&[a, d, q]);
-        self.tri[t2 as usize..t2 as usize + 3].copy_from_slice(&[d, b, q]);
-        self.link(&[
-            (t, outer[0]),
-            (t1, outer[1]),
-            (u, outer[2]),
-            (t2, outer[3]),
-            (t + 1, t1 + 2),
-            (t1 + 1, u + 2),
-            (u + 1, t2 + 2),
-            (t2 + 1, t + 2),
-        ]);
-        self.out_edge[q as usize] = t + 2;
-        self.out_edge[b as usize] = t;
-        self.out_edge[c as usize] = t1;
-        self.out_edge[a as usize] = u;
-        self.out_edge[d as usize] = t2;
+        self.set_triangle(t, [b, c, q]);
+        self.set_triangle(t1, [c, a, q]);
+        self.set_triangle(u, [a, d, q]);
+        self.set_triangle(t2, [d, b, q]);
+        self.link(&[(t, outer[0]), (t1, outer[1]), (u, outer[2]), (t2, outer[3])]);
+        self.link_pairs(&[(t.at(1), t1.at(2)), (t1.at(1), u.at(2)), (u.at(1), t2.at(2)), (t2.at(1), t.at(2))]);
+        self.out_edge[q.index()] = t.at(2);
+        self.out_edge[b.index()] = t;
+        self.out_edge[c.index()] = t1;
+        self.out_edge[a.index()] = u;
+        self.out_edge[d.index()] = t2;
         self.stack.extend_from_slice(&[t, t1, u, t2]);
     }
 
@@ -562,29 +570,30 @@ impl Triangulation {
     }
 
     /// Flips the edge of half-edge `e` (a → b, triangle a b c) and its twin (b → a, triangle
-    /// b a d) into c → d, and pushes the four outer edges of the quad for re-checking.
-    fn flip(&mut self, e: u32) {
-        let f = self.twin[e as usize];
-        let (t0, t1) = (e - e % 3, f - f % 3);
-        let (e1, e2, f1, f2) = (next(e), prev(e), next(f), prev(f));
-        let (a, b, c, d) = (self.tri[e as usize], self.tri[e1 as usize], self.tri[e2 as usize], self.tri[f2 as usize]);
-        let outer = [self.twin[e2 as usize], self.twin[f1 as usize], self.twin[f2 as usize], self.twin[e1 as usize]];
+    /// b a d) into c → d, and pushes the four outer edges of the quad for re-checking. `e` must
+    /// have a twin (callers check `illegal(e)` or flippability first).
+    fn flip(&mut self, e: HalfEdge) {
+        let f = self.twin_of(e).expect("only interior edges are flipped");
+        let (t0, t1) = (e.first(), f.first());
+        let (e1, e2, f1, f2) = (e.next(), e.prev(), f.next(), f.prev());
+        let (a, b, c, d) = (self.origin(e), self.origin(e1), self.origin(e2), self.origin(f2));
+        let outer = [self.twin[e2.index()], self.twin[f1.index()], self.twin[f2.index()], self.twin[e1.index()]];
         // New t0 = (c, a, d), new t1 = (d, b, c); slot 2 of each is the new diagonal.
-        self.tri[t0 as usize..t0 as usize + 3].copy_from_slice(&[c, a, d]);
-        self.tri[t1 as usize..t1 as usize + 3].copy_from_slice(&[d, b, c]);
-        let slots = [t0, t0 + 1, t1, t1 + 1];
+        self.set_triangle(t0, [c, a, d]);
+        self.set_triangle(t1, [d, b, c]);
+        let slots = [t0, t0.at(1), t1, t1.at(1)];
         for (&h, &o) in slots.iter().zip(&outer) {
-            self.twin[h as usize] = o;
-            if o != NONE {
-                self.twin[o as usize] = h;
+            self.twin[h.index()] = o;
+            if let Some(o) = o.get() {
+                self.twin[o.index()] = Twin::some(h);
             }
         }
-        self.twin[t0 as usize + 2] = t1 + 2;
-        self.twin[t1 as usize + 2] = t0 + 2;
-        self.out_edge[c as usize] = t0;
-        self.out_edge[a as usize] = t0 + 1;
-        self.out_edge[d as usize] = t1;
-        self.out_edge[b as usize] = t1 + 1;
+        self.twin[t0.at(2).index()] = Twin::some(t1.at(2));
+        self.twin[t1.at(2).index()] = Twin::some(t0.at(2));
+        self.out_edge[c.index()] = t0;
+        self.out_edge[a.index()] = t0.at(1);
+        self.out_edge[d.index()] = t1;
+        self.out_edge[b.index()] = t1.at(1);
         self.stack.extend_from_slice(&slots);
     }
 
@@ -593,30 +602,30 @@ impl Triangulation {
         &self.pos
     }
 
-    /// Vertex ids, three per triangle.
-    pub(crate) fn triangles(&self) -> &[u32] {
+    /// Vertices, three per triangle.
+    pub(crate) fn triangles(&self) -> &[VertexId] {
         &self.tri
     }
 
     /// Opposite half-edges.
-    pub(crate) fn twins(&self) -> &[u32] {
+    pub(crate) fn twins(&self) -> &[Twin] {
         &self.twin
     }
 
-    /// Generator id of each internal vertex.
-    pub(crate) fn ext_of_int(&self) -> &[u32] {
+    /// Generator of each internal vertex.
+    pub(crate) fn ext_of_int(&self) -> &[GeneratorId] {
         &self.ext_of_int
     }
 
-    /// Internal vertex of each generator id.
-    pub(crate) fn int_of_ext(&self) -> &[u32] {
+    /// Internal vertex of each generator.
+    pub(crate) fn int_of_ext(&self) -> &[VertexId] {
         &self.int_of_ext
     }
 
     /// One half-edge leaving vertex `v`.
     #[inline]
-    pub(crate) fn out_edge(&self, v: usize) -> u32 {
-        self.out_edge[v]
+    pub(crate) fn out_edge(&self, v: VertexId) -> HalfEdge {
+        self.out_edge[v.index()]
     }
 
     /// How the last update went.
@@ -636,12 +645,13 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// Undirected edges in generator ids (ghosts keep their internal numbers).
-    fn edges(t: &Triangulation) -> Vec<(u32, u32)> {
+    fn edges(t: &Triangulation) -> Vec<(usize, usize)> {
         let tri = t.triangles();
-        let ext = |v: u32| t.ext_of_int().get(v as usize).copied().unwrap_or(v + 1_000_000);
-        let mut v: Vec<(u32, u32)> = (0..tri.len() as u32)
+        let ext = |v: VertexId| t.ext_of_int().get(v.index()).map_or(v.index() + 1_000_000, |g| g.index());
+        let mut v: Vec<(usize, usize)> = (0..tri.len())
+            .map(HalfEdge::new)
             .map(|e| {
-                let (a, b) = (ext(tri[e as usize]), ext(tri[next(e) as usize]));
+                let (a, b) = (ext(tri[e.index()]), ext(tri[e.next().index()]));
                 (a.min(b), a.max(b))
             })
             .collect();
@@ -653,16 +663,14 @@ mod tests {
     fn check_structure(t: &Triangulation) {
         let tri = t.triangles();
         for (e, &f) in t.twins().iter().enumerate() {
-            let e = e as u32;
-            if f == NONE {
-                continue;
-            }
-            assert_eq!(t.twins()[f as usize], e);
-            assert_eq!(tri[e as usize], tri[next(f) as usize]);
-            assert_eq!(tri[next(e) as usize], tri[f as usize]);
+            let e = HalfEdge::new(e);
+            let Some(f) = f.get() else { continue };
+            assert_eq!(t.twins()[f.index()], Twin::some(e));
+            assert_eq!(tri[e.index()], tri[f.next().index()]);
+            assert_eq!(tri[e.next().index()], tri[f.index()]);
         }
-        for v in 0..t.positions().len() {
-            assert_eq!(tri[t.out_edge(v) as usize] as usize, v);
+        for v in (0..t.positions().len()).map(VertexId::new) {
+            assert_eq!(tri[t.out_edge(v).index()], v);
         }
     }
 

@@ -97,8 +97,15 @@ pub enum FollowerError {
     #[error("{0} followers requested; at most 10 000 000 are supported")]
     TooMany(usize),
     /// spade refused a point (too large, too small or NaN).
-    #[error("Delaunay triangulation failed: {0}")]
-    Triangulation(String),
+    #[error("Delaunay triangulation failed")]
+    Triangulation(#[from] spade::InsertionError),
+    /// spade's bulk load returned a triangulation that misses a vertex or has a triangle that
+    /// is not strictly counter-clockwise (an internal check; never seen).
+    #[error("spade returned an incomplete or inverted triangulation ({vertices} vertices expected)")]
+    TriangulationIncomplete {
+        /// Vertices (generators and ghosts) the triangulation should hold.
+        vertices: usize,
+    },
     /// Coincident generators could not be separated.
     #[error("{count} generators remain coincident after separation attempts")]
     Coincident {
@@ -118,6 +125,24 @@ pub enum FollowerError {
     /// `advance` was given a negative or non-finite time step.
     #[error("dt_s must be finite and >= 0, got {0}")]
     BadTimeStep(f64),
+    /// [`crate::Coverage::set_commands`] was given the wrong number of velocities.
+    #[error("{given} follower commands given, expected {expected}")]
+    CommandCount {
+        /// Given.
+        given: usize,
+        /// Expected (the number of followers).
+        expected: usize,
+    },
+    /// [`crate::Coverage::set_commands`] was given a NaN or infinite velocity.
+    #[error("follower command {index} is not finite: ({vx}, {vy})")]
+    NonFiniteCommand {
+        /// Follower index.
+        index: usize,
+        /// vx.
+        vx: f64,
+        /// vy.
+        vy: f64,
+    },
     /// The number of world positions given does not match.
     #[error("{given} follower positions given, expected {expected}")]
     PositionCount {

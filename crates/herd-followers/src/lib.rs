@@ -1,7 +1,31 @@
 //! # herd-followers: layer 3 of swarm-herding
 //!
 //! Coverage control of N follower robots over the time-varying domain S(t) that the leaders
-//! define (paper §3, MATH.md §4–§6). This crate owns:
+//! define (paper §3, MATH.md §4–§6).
+//!
+//! ```
+//! use herd_core::rng::{Stream, seeded_stream};
+//! use herd_core::{DomainView, Vec2, ladder_meshes, ladder_rest_positions};
+//! use herd_followers::{Coverage, FollowersConfig};
+//!
+//! // Six leaders at rest: two meshes, Q̃ = [0, 2] × [0, 1].
+//! let positions = ladder_rest_positions(6, Vec2::new(0.0, 0.0), 0.0, 1.0);
+//! let velocities = vec![Vec2::zeros(); 6];
+//! let meshes = ladder_meshes(6);
+//! let leaders = DomainView { positions_world: &positions, velocities_world: &velocities, meshes: &meshes, spacing_m: 1.0 };
+//!
+//! let cfg = FollowersConfig { count: 8, ..FollowersConfig::default() }; // tvd-d1, K = 2
+//! let mut followers = Coverage::new(&cfg, &leaders, &mut seeded_stream(1, Stream::FollowerInit))?;
+//! assert_eq!((followers.law_name(), followers.model_name()), ("tvd-d1", "single-integrator"));
+//! let report = followers.update(&leaders)?; // locate, map, cells, ∂C/∂p, law, map back
+//! assert_eq!(report.metrics.outside, 0);
+//! let before = followers.positions_world()[0];
+//! followers.advance(0.005)?; // p += dt ṗ with the held commands
+//! assert_eq!(followers.positions_world()[0], before + followers.velocities_world()[0] * 0.005);
+//! # Ok::<(), herd_followers::FollowerError>(())
+//! ```
+//!
+//! This crate owns:
 //!
 //! - the per-mesh maps between the physical quadrilaterals and the virtual rectangle
 //!   Q̃ = [0, (M/2 − 1) ℓ] × [0, W], ℓ = W = the domain's spacing: the paper's perspective map
@@ -9,11 +33,14 @@
 //!   velocities) and the optional continuous [`Bilinear`] map;
 //! - point location with hysteresis, outside handling and the rung-jump metric ([`DomainMaps`]);
 //! - the Delaunay triangulation of the generators in Q̃: bulk-loaded by `spade`, then kept and
-//!   repaired between updates with exact predicates ([`delaunay`]);
+//!   repaired between updates with exact predicates ([`delaunay`]); it depends on nothing
+//!   above it (the rectangle [`Rect`], the thread policy [`parallel`], typed indices);
 //! - Voronoi cells from it, masses and centroids for uniform and Gaussian-mixture densities, and
 //!   the sparse block Jacobian ∂C/∂p ([`VoronoiCells`]), in parallel chunks for large N;
-//! - the coverage laws `lloyd`, `tvd-d1`, `tvd-c` (faer sparse LU) and `block-jacobi`
-//!   ([`LawSolver`]);
+//! - the coverage-law seam [`CoverageLaw`] with the built-ins [`Lloyd`], [`TvdD1`], [`TvdC`]
+//!   (faer sparse LU) and [`BlockJacobi`], and the open [`LawRegistry`] that builds one from
+//!   `followers.law`;
+//! - the follower motion-model seam [`FollowerModel`] and the built-in [`SingleIntegrator`];
 //! - the stateful controller the integration crate drives ([`Coverage`]) and its scenario
 //!   table `[followers]` ([`FollowersConfig`]).
 //!
@@ -21,27 +48,40 @@
 //! The leaders are seen only through `herd_core::LeaderDomain`. This crate depends on
 //! `herd-core` and never on `herd-leaders`, `herd-planner` or `herd-sim`. It holds no leader
 //! dynamics, no time loop and no recording: the integration crate calls
-//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] every step.
+//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] every step. Laws and
+//! motion models of the caller's own plug in through [`Coverage::with_parts`] (and a
+//! [`LawRegistry`] for names in scenario files).
 #![warn(missing_docs)]
 
+mod buffers;
 pub mod config;
 pub mod coverage;
 pub mod delaunay;
 pub mod density;
 pub mod error;
 pub mod homography;
+mod ids;
+mod integrals;
 pub mod laws;
 pub mod location;
+pub mod model;
+pub mod parallel;
+mod polygon;
+pub mod rect;
 pub mod voronoi;
 
-pub use config::{
-    DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, LawKind, TransformKind,
-};
+pub use config::{DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, TransformKind};
 pub use coverage::{Coverage, CoverageMetrics, FollowerLocation, StepReport};
 pub use delaunay::TriangulationStats;
 pub use density::{Density, GaussianComponent};
 pub use error::FollowerError;
 pub use homography::{Bilinear, Homography, Mat2, Mat3, rung_jump};
-pub use laws::{LawOutcome, LawSolver, TVD_C_MAX_CONDITION};
+pub use ids::GeneratorId;
+pub use laws::{
+    BlockJacobi, CoverageLaw, LawConstructor, LawOutcome, LawRegistry, Lloyd, TVD_C_MAX_CONDITION, TvdC, TvdD1,
+};
 pub use location::{DomainMaps, Location, MeshMap};
-pub use voronoi::{PARALLEL_MIN_GENERATORS, Rect, VoronoiCells};
+pub use model::{FollowerModel, SingleIntegrator};
+pub use parallel::PARALLEL_MIN_GENERATORS;
+pub use rect::Rect;
+pub use voronoi::VoronoiCells;

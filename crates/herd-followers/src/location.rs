@@ -3,7 +3,7 @@
 use crate::config::TransformKind;
 use crate::error::FollowerError;
 use crate::homography::{Bilinear, Homography, rung_jump};
-use crate::voronoi::Rect;
+use crate::rect::Rect;
 use herd_core::{LeaderDomain, Vec2};
 
 /// Hysteresis band: a follower keeps its previous mesh while its virtual u stays within this

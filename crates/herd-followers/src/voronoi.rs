@@ -14,71 +14,23 @@
 //! [`PARALLEL_MIN_GENERATORS`] on; each generator's results depend only on the triangulation,
 //! so they are the same whatever the number of threads. All buffers are reused between calls:
 //! a repaired step allocates nothing once warm; a rebuild allocates inside `spade`.
+//!
+//! The geometry it uses lives below it: the rectangle ([`crate::rect`]), clipping and
+//! circumcentres (`polygon`), the cell integrals (`integrals`) and the thread policy
+//! ([`crate::parallel`]).
 
-use crate::delaunay::{Triangulation, TriangulationStats, Update, next, prev};
-use crate::density::{Density, GaussianComponent, QuadratureRules, gaussian_value};
+use crate::buffers::{headroom, resize};
+use crate::delaunay::{Triangulation, TriangulationStats, Update};
+use crate::density::Density;
 use crate::error::FollowerError;
 use crate::homography::Mat2;
+use crate::ids::{GeneratorId, VertexId};
+use crate::integrals::{Mixture, fan_quadrature, segment_moment, segment_moment_weighted, shoelace};
+use crate::parallel::min_split;
+use crate::polygon::{circumcenter, clip_segment, clip_to_rect};
+use crate::rect::Rect;
 use herd_core::Vec2;
 use rayon::prelude::*;
-
-/// The axis-aligned rectangle `[0, width] × [0, height]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rect {
-    /// Side along u, metres.
-    pub width: f64,
-    /// Side along v, metres.
-    pub height: f64,
-}
-
-impl Rect {
-    /// A rectangle; sides are checked by [`VoronoiCells::compute`].
-    pub fn new(width: f64, height: f64) -> Self {
-        Self { width, height }
-    }
-
-    /// Width × height.
-    pub fn area(&self) -> f64 {
-        self.width * self.height
-    }
-
-    /// Length of the diagonal.
-    pub fn diagonal(&self) -> f64 {
-        self.width.hypot(self.height)
-    }
-
-    /// True when `p` lies in the closed rectangle.
-    #[inline]
-    pub fn contains(&self, p: Vec2) -> bool {
-        p.x >= 0.0 && p.x <= self.width && p.y >= 0.0 && p.y <= self.height
-    }
-
-    /// `p` pulled into the rectangle: unchanged at least `margin` (capped at a quarter of each
-    /// side) from the sides; closer or beyond, each coordinate is compressed into `(0, margin]`
-    /// from its side, continuously and monotonically (a point `d` beyond a side lands at
-    /// `m² / (2m + d)`). Unlike a plain clamp, this keeps distinct points distinct (up to
-    /// rounding, for points absurdly far out), so followers outside the domain do not become
-    /// exactly collinear generators (which would force a rebuild of the triangulation).
-    #[inline]
-    pub fn clip_open(&self, p: Vec2, margin: f64) -> Vec2 {
-        let mx = margin.min(0.25 * self.width);
-        let my = margin.min(0.25 * self.height);
-        Vec2::new(pull_inside(p.x, self.width, mx), pull_inside(p.y, self.height, my))
-    }
-}
-
-/// `x` compressed into `(0, side)` within `m` of each end: identity on `[m, side − m]`,
-/// `m² / (2m − x)` below `m`, and the mirror image above `side − m`.
-#[inline]
-fn pull_inside(x: f64, side: f64, m: f64) -> f64 {
-    if x < m {
-        m * m / (2.0 * m - x)
-    } else if x > side - m {
-        side - m * m / (2.0 * m - (side - x))
-    } else {
-        x
-    }
-}
 
 /// Generators closer than this fraction of the rectangle diagonal count as coincident.
 pub const COINCIDENT_FRACTION: f64 = 1e-10;
@@ -89,26 +41,15 @@ pub const RIDGE_FRACTION: f64 = 1e-12;
 const MAX_SEPARATION_ROUNDS: usize = 8;
 /// Generators per work chunk of the cell pass (fixed, so results never depend on threads).
 const CHUNK: usize = 512;
-/// From this many generators on, the per-generator loops run on the rayon pool.
-pub const PARALLEL_MIN_GENERATORS: usize = 4096;
-
-/// The smallest piece rayon may split a loop over the work of `n` generators into: `grain`
-/// items from [`PARALLEL_MIN_GENERATORS`] on; otherwise nothing is split and the loop runs on
-/// the calling thread without handing work to the pool.
-#[inline]
-pub(crate) fn min_split(n: usize, grain: usize) -> usize {
-    if n >= PARALLEL_MIN_GENERATORS { grain } else { usize::MAX }
-}
-
 /// The cells, neighbours and Jacobian blocks of one chunk of generators.
 #[derive(Debug, Default)]
 struct ChunkOut {
     cell_vertices: Vec<Vec2>,
     /// Neighbour generator ids, and the same neighbours as slots.
-    neighbour: Vec<u32>,
-    neighbour_slot: Vec<u32>,
+    neighbour: Vec<GeneratorId>,
+    neighbour_slot: Vec<VertexId>,
     block: Vec<Mat2>,
-    to_separate: Vec<u32>,
+    to_separate: Vec<GeneratorId>,
     massless: usize,
     // scratch
     poly: Vec<Vec2>,
@@ -116,7 +57,7 @@ struct ChunkOut {
     /// Around the current vertex, counter-clockwise: left-triangle circumcentres and the
     /// far ends of the out-edges.
     ring_cc: Vec<Vec2>,
-    ring_to: Vec<u32>,
+    ring_to: Vec<VertexId>,
 }
 
 /// Clipped Voronoi cells of a point set in a [`Rect`], their masses and centroids, and the
@@ -146,7 +87,7 @@ pub struct VoronoiCells {
     tri: Triangulation,
     // scratch
     circumcenter: Vec<Vec2>,
-    to_separate: Vec<u32>,
+    to_separate: Vec<GeneratorId>,
 }
 
 /// What the cell pass of one chunk reads.
@@ -155,9 +96,18 @@ struct PassInput<'a> {
     circumcenter: &'a [Vec2],
     rect: Rect,
     n: usize,
-    components: &'a [GaussianComponent],
-    rules: Option<&'a QuadratureRules>,
+    /// The Gaussian mixture and its rules; `None` for φ ≡ 1.
+    mixture: Option<Mixture<'a>>,
     with_jacobian: bool,
+}
+
+/// The per-slot outputs of one chunk of the cell pass.
+struct SlotOut<'a> {
+    area: &'a mut [f64],
+    mass: &'a mut [f64],
+    centroid: &'a mut [Vec2],
+    diag: &'a mut [Mat2],
+    meta: &'a mut [[u32; 4]],
 }
 
 impl VoronoiCells {
@@ -236,8 +186,8 @@ impl VoronoiCells {
             // Move the flagged generators by a tiny deterministic offset and retry.
             let step = SEPARATION_FRACTION * diag * (round as f64 + 1.0);
             for &i in &self.to_separate {
-                let angle = 2.399_963_229_728_653 * (i as f64 + 7.0 * round as f64);
-                let g = &mut self.generators[i as usize];
+                let angle = 2.399_963_229_728_653 * (i.index() as f64 + 7.0 * round as f64);
+                let g = &mut self.generators[i.index()];
                 let moved = *g + step * Vec2::new(angle.cos(), angle.sin());
                 *g = Vec2::new(moved.x.clamp(0.0, rect.width), moved.y.clamp(0.0, rect.height));
                 self.separated += 1;
@@ -257,7 +207,7 @@ impl VoronoiCells {
         let circumcentres = |(k, out): (usize, &mut [Vec2])| {
             for (j, cc) in out.iter_mut().enumerate() {
                 let t = 3 * (k * 4 * CHUNK + j);
-                let [a, b, c] = [tri[t], tri[t + 1], tri[t + 2]].map(|v| pos[v as usize]);
+                let [a, b, c] = [tri[t], tri[t + 1], tri[t + 2]].map(|v| pos[v.index()]);
                 *cc = circumcenter(a, b, c);
             }
         };
@@ -269,12 +219,11 @@ impl VoronoiCells {
         resize(&mut self.diag_s, n, Mat2::zeros());
         let chunk_count = n.div_ceil(CHUNK);
         self.chunks.resize_with(chunk_count, ChunkOut::default);
-        let (components, rules) = match density {
-            Density::Uniform => (&[][..], None),
-            Density::GaussianMixture { components, rules } => (&components[..], Some(rules)),
+        let mixture = match density {
+            Density::Uniform => None,
+            Density::GaussianMixture { components, rules } => Some(Mixture { components, rules }),
         };
-        let input =
-            PassInput { tri: &self.tri, circumcenter: &self.circumcenter, rect, n, components, rules, with_jacobian };
+        let input = PassInput { tri: &self.tri, circumcenter: &self.circumcenter, rect, n, mixture, with_jacobian };
         type Item<'a> = (
             usize,
             (
@@ -283,7 +232,7 @@ impl VoronoiCells {
             ),
         );
         let work = |(ci, ((((out, area), mass), centroid), (diag, meta))): Item<'_>| {
-            process_chunk(&input, ci * CHUNK, out, area, mass, centroid, diag, meta);
+            process_chunk(&input, ci * CHUNK, out, SlotOut { area, mass, centroid, diag, meta });
         };
         self.chunks
             .par_iter_mut()
@@ -300,7 +249,7 @@ impl VoronoiCells {
         resize(&mut self.centroid, n, Vec2::zeros());
         resize(&mut self.diag, n, Mat2::zeros());
         for (k, &i) in self.tri.ext_of_int().iter().enumerate() {
-            let i = i as usize;
+            let i = i.index();
             self.area[i] = self.area_s[k];
             self.mass[i] = self.mass_s[k];
             self.centroid[i] = self.centroid_s[k];
@@ -370,7 +319,7 @@ impl VoronoiCells {
         if i >= self.n {
             return &[];
         }
-        let k = self.tri.int_of_ext()[i] as usize;
+        let k = self.tri.int_of_ext()[i].index();
         let [s, l, _, _] = self.meta[k];
         &self.chunks[k / CHUNK].cell_vertices[s as usize..(s + l) as usize]
     }
@@ -383,7 +332,7 @@ impl VoronoiCells {
     /// The Voronoi neighbours of `i` (ridge of positive length) with the blocks ∂C_i/∂p_j,
     /// counter-clockwise. Empty without a Jacobian.
     pub fn neighbours(&self, i: usize) -> impl Iterator<Item = (usize, &Mat2)> + '_ {
-        let k = if i < self.n { self.tri.int_of_ext()[i] as usize } else { 0 };
+        let k = if i < self.n { self.tri.int_of_ext()[i].index() } else { 0 };
         let (s, l) =
             if i < self.n && self.has_jacobian { (self.meta[k][2] as usize, self.meta[k][3] as usize) } else { (0, 0) };
         let chunk = self.chunks.get(k / CHUNK);
@@ -391,17 +340,18 @@ impl VoronoiCells {
             Some(c) if l > 0 => (&c.neighbour[s..s + l], &c.block[s..s + l]),
             _ => (&[][..], &[][..]),
         };
-        neighbour.iter().zip(block).map(|(&j, b)| (j as usize, b))
+        neighbour.iter().zip(block).map(|(&j, b)| (j.index(), b))
     }
 
-    /// Generator ids in storage order (the triangulation's Morton order): iterating rows in
-    /// this order reads the neighbour blocks sequentially.
-    pub fn storage_order(&self) -> &[u32] {
+    /// Generator ids in storage order (the triangulation's Morton order): a law that visits
+    /// the rows of ∂C/∂p ([`Self::neighbours`]) in this order reads the neighbour blocks
+    /// sequentially. Empty when there are no cells.
+    pub fn storage_order(&self) -> &[GeneratorId] {
         self.slot_ids()
     }
 
     /// Generator id of each slot (the processing order; equal to [`Self::storage_order`]).
-    pub(crate) fn slot_ids(&self) -> &[u32] {
+    pub(crate) fn slot_ids(&self) -> &[GeneratorId] {
         let order = self.tri.ext_of_int();
         &order[..self.n.min(order.len())]
     }
@@ -413,7 +363,7 @@ impl VoronoiCells {
 
     /// Row `k` (a slot) of ∂C/∂p: neighbour slots and blocks (empty without a Jacobian).
     #[inline]
-    pub(crate) fn slot_row(&self, k: usize) -> (&[u32], &[Mat2]) {
+    pub(crate) fn slot_row(&self, k: usize) -> (&[VertexId], &[Mat2]) {
         if !self.has_jacobian {
             return (&[], &[]);
         }
@@ -452,20 +402,11 @@ impl VoronoiCells {
     }
 }
 
-/// The cell pass for the internal vertices (slots) `first .. first + area_out.len()`.
-#[allow(clippy::too_many_arguments)]
+/// The cell pass for the internal vertices (slots) `first .. first + slots.area.len()`.
 #[inline(never)]
-fn process_chunk(
-    input: &PassInput<'_>,
-    first: usize,
-    out: &mut ChunkOut,
-    area_out: &mut [f64],
-    mass_out: &mut [f64],
-    centroid_out: &mut [Vec2],
-    diag_out: &mut [Mat2],
-    meta_out: &mut [[u32; 4]],
-) {
-    let PassInput { tri, circumcenter, rect, n, components, rules, with_jacobian } = *input;
+fn process_chunk(input: &PassInput<'_>, first: usize, out: &mut ChunkOut, slots: SlotOut<'_>) {
+    let PassInput { tri, circumcenter, rect, n, mixture, with_jacobian } = *input;
+    let SlotOut { area: area_out, mass: mass_out, centroid: centroid_out, diag: diag_out, meta: meta_out } = slots;
     let diag = rect.diagonal();
     let coincident = COINCIDENT_FRACTION * diag;
     let ridge_min = RIDGE_FRACTION * diag;
@@ -485,19 +426,20 @@ fn process_chunk(
     for k in 0..area_out.len() {
         let i = first + k;
         let g = pos[i];
+        let v = VertexId::new(i);
         // One walk around the vertex: left-triangle circumcentres (the cell, CCW) and the
         // neighbours. Half-edge e leaves i; the next one counter-clockwise is twin(prev(e)).
         // The right triangle of out-edge k is the left triangle of out-edge k − 1.
         out.ring_cc.clear();
         out.ring_to.clear();
-        let e0 = tri.out_edge(i);
+        let e0 = tri.out_edge(v);
         let mut e = e0;
         loop {
-            out.ring_cc.push(circumcenter[(e / 3) as usize]);
-            out.ring_to.push(tri_v[next(e) as usize]);
-            e = twin[prev(e) as usize];
-            if e == e0 || e == crate::delaunay::NONE || out.ring_to.len() > tri_v.len() {
-                break;
+            out.ring_cc.push(circumcenter[e.triangle()]);
+            out.ring_to.push(tri_v[e.next().index()]);
+            match twin[e.prev().index()].get() {
+                Some(f) if f != e0 && out.ring_to.len() <= tri_v.len() => e = f,
+                _ => break,
             }
         }
         out.poly.clear();
@@ -508,10 +450,10 @@ fn process_chunk(
         out.cell_vertices.extend_from_slice(&out.poly);
         let (area, c_uniform) = shoelace(&out.poly, g);
         area_out[k] = area;
-        let (mass, centroid, uniform_cell) = match rules {
+        let (mass, centroid, uniform_cell) = match mixture {
             None => (area, c_uniform, true),
-            Some(r) => {
-                let (m, c) = fan_quadrature(&out.poly, g, components, r);
+            Some(mixture) => {
+                let (m, c) = fan_quadrature(&out.poly, g, mixture);
                 if m > 1e-300 && m.is_finite() && c.x.is_finite() && c.y.is_finite() {
                     (m, c, false)
                 } else {
@@ -530,7 +472,7 @@ fn process_chunk(
         // A cell of zero mass has no Jacobian rows (inv_mass is then not finite).
         let inv_mass = if cell_mass > 0.0 { 1.0 / cell_mass } else { f64::INFINITY };
         for r in 0..m {
-            let j = out.ring_to[r] as usize;
+            let j = out.ring_to[r].index();
             if j >= n {
                 continue;
             }
@@ -557,15 +499,15 @@ fn process_chunk(
                 let s_j = s_i - (a + b - centroid * 2.0) * (pj - g).transpose() * 0.5;
                 (s_j, s_i)
             } else {
-                let r = rules.expect("non-uniform cells exist only with quadrature rules");
-                segment_moment_weighted(a, b, 1.0, centroid, pj, g, components, r)
+                let mixture = mixture.expect("non-uniform cells exist only with quadrature rules");
+                segment_moment_weighted(a, b, 1.0, centroid, pj, g, mixture)
             };
             let inv = (len2 / dij2).sqrt() * inv_mass;
             if !inv.is_finite() {
                 continue;
             }
             out.neighbour.push(ext[j]);
-            out.neighbour_slot.push(j as u32);
+            out.neighbour_slot.push(VertexId::new(j));
             out.block.push(s_j * -inv);
             d_ii += s_i * inv;
         }
@@ -581,216 +523,3 @@ fn process_chunk(
 
 /// Cell vertices per Voronoi cell that the walk scratch holds without growing.
 const RING_CAPACITY: usize = 64;
-
-/// Makes the capacity at least twice the length (no-op when it already is).
-pub(crate) fn headroom<T>(v: &mut Vec<T>) {
-    if v.capacity() < 2 * v.len() {
-        v.reserve(v.len());
-    }
-}
-
-fn resize<T: Clone>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
-    v.resize(n, value);
-}
-
-#[inline]
-fn cross(a: Vec2, b: Vec2) -> f64 {
-    a.x * b.y - a.y * b.x
-}
-
-/// Circumcentre of a triangle, in coordinates relative to `a` for accuracy.
-#[inline]
-pub(crate) fn circumcenter(a: Vec2, b: Vec2, c: Vec2) -> Vec2 {
-    let (b, c) = (b - a, c - a);
-    let d = 2.0 * cross(b, c);
-    if d == 0.0 {
-        return a + (b + c) / 3.0;
-    }
-    let (b2, c2) = (b.norm_squared(), c.norm_squared());
-    a + Vec2::new(c.y * b2 - b.y * c2, b.x * c2 - c.x * b2) / d
-}
-
-/// Sutherland–Hodgman clip of a convex CCW polygon to the rectangle, in place.
-fn clip_to_rect(poly: &mut Vec<Vec2>, tmp: &mut Vec<Vec2>, rect: Rect) {
-    if poly.iter().all(|p| rect.contains(*p)) {
-        return;
-    }
-    let planes: [(Vec2, f64); 4] = [
-        (Vec2::new(1.0, 0.0), 0.0),
-        (Vec2::new(-1.0, 0.0), rect.width),
-        (Vec2::new(0.0, 1.0), 0.0),
-        (Vec2::new(0.0, -1.0), rect.height),
-    ];
-    for (nrm, off) in planes {
-        // inside: nrm · p + off >= 0
-        tmp.clear();
-        let m = poly.len();
-        if m == 0 {
-            return;
-        }
-        for k in 0..m {
-            let cur = poly[k];
-            let prev = poly[if k == 0 { m - 1 } else { k - 1 }];
-            let dc = nrm.dot(&cur) + off;
-            let dp = nrm.dot(&prev) + off;
-            if dc >= 0.0 {
-                if dp < 0.0 {
-                    tmp.push(intersect(prev, cur, dp, dc, nrm, off));
-                }
-                tmp.push(cur);
-            } else if dp >= 0.0 {
-                tmp.push(intersect(prev, cur, dp, dc, nrm, off));
-            }
-        }
-        std::mem::swap(poly, tmp);
-    }
-}
-
-#[inline]
-fn intersect(prev: Vec2, cur: Vec2, dp: f64, dc: f64, nrm: Vec2, off: f64) -> Vec2 {
-    let mut q = prev + (cur - prev) * (dp / (dp - dc));
-    // Snap exactly onto the clipping line.
-    if nrm.x != 0.0 {
-        q.x = off.abs() * (if nrm.x < 0.0 { 1.0 } else { 0.0 });
-    } else {
-        q.y = off.abs() * (if nrm.y < 0.0 { 1.0 } else { 0.0 });
-    }
-    q
-}
-
-/// Liang–Barsky clip of the segment `[p, q]` to the rectangle.
-fn clip_segment(p: Vec2, q: Vec2, rect: Rect) -> Option<(Vec2, Vec2)> {
-    if rect.contains(p) && rect.contains(q) {
-        return Some((p, q));
-    }
-    let d = q - p;
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (den, num) in [(-d.x, p.x), (d.x, rect.width - p.x), (-d.y, p.y), (d.y, rect.height - p.y)] {
-        if den == 0.0 {
-            if num < 0.0 {
-                return None;
-            }
-        } else {
-            let t = num / den;
-            if den < 0.0 {
-                t0 = t0.max(t);
-            } else {
-                t1 = t1.min(t);
-            }
-        }
-    }
-    if t0 > t1 {
-        return None;
-    }
-    let a = p + d * t0;
-    let b = p + d * t1;
-    let clamp = |v: Vec2| Vec2::new(v.x.clamp(0.0, rect.width), v.y.clamp(0.0, rect.height));
-    Some((clamp(a), clamp(b)))
-}
-
-/// Area and centroid of a CCW polygon (shoelace, relative to `origin`).
-pub(crate) fn shoelace(poly: &[Vec2], origin: Vec2) -> (f64, Vec2) {
-    let m = poly.len();
-    let (mut a2, mut c) = (0.0, Vec2::zeros());
-    for k in 0..m {
-        let a = poly[k] - origin;
-        let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
-        let cr = cross(a, b);
-        a2 += cr;
-        c += (a + b) * cr;
-    }
-    if a2 > 0.0 { (0.5 * a2, origin + c / (3.0 * a2)) } else { (0.0, origin) }
-}
-
-/// Mass and centroid over the fan triangulation (origin, v_k, v_{k+1}) of a convex polygon.
-fn fan_quadrature(poly: &[Vec2], origin: Vec2, comps: &[GaussianComponent], rules: &QuadratureRules) -> (f64, Vec2) {
-    let m = poly.len();
-    let (mut mass, mut first) = (0.0, Vec2::zeros());
-    for k in 0..m {
-        let a = poly[k] - origin;
-        let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
-        let area = 0.5 * cross(a, b);
-        if area <= 0.0 {
-            continue;
-        }
-        for &(bc, w) in &rules.triangle {
-            let rel = a * bc[1] + b * bc[2];
-            let f = area * w * gaussian_value(comps, origin + rel);
-            mass += f;
-            first += rel * f;
-        }
-    }
-    (mass, origin + first / mass)
-}
-
-/// `∫_{[a,b]} (q − c)(q − r)ᵀ dq` exactly (uniform density).
-#[inline]
-fn segment_moment(a: Vec2, b: Vec2, len: f64, c: Vec2, r: Vec2) -> Mat2 {
-    let (ac, bc, ar, br) = (a - c, b - c, a - r, b - r);
-    (ac * ar.transpose() * 2.0 + ac * br.transpose() + bc * ar.transpose() + bc * br.transpose() * 2.0) * (len / 6.0)
-}
-
-/// `∫_{[a,b]} φ (q − c)(q − r)ᵀ dq` for r = `rj` and r = `ri`, by Gauss–Legendre.
-#[inline]
-fn segment_moment_weighted(
-    a: Vec2,
-    b: Vec2,
-    len: f64,
-    c: Vec2,
-    rj: Vec2,
-    ri: Vec2,
-    comps: &[GaussianComponent],
-    rules: &QuadratureRules,
-) -> (Mat2, Mat2) {
-    let (mut sj, mut si) = (Mat2::zeros(), Mat2::zeros());
-    for &(t, w) in &rules.edge {
-        let q = a + (b - a) * t;
-        let f = w * gaussian_value(comps, q);
-        let qc = (q - c) * f;
-        sj += qc * (q - rj).transpose();
-        si += qc * (q - ri).transpose();
-    }
-    (sj * len, si * len)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn segment_clip_and_polygon_clip_agree_on_a_simple_case() {
-        let r = Rect::new(2.0, 1.0);
-        let (a, b) = clip_segment(Vec2::new(-1.0, 0.5), Vec2::new(3.0, 0.5), r).unwrap();
-        assert_eq!((a, b), (Vec2::new(0.0, 0.5), Vec2::new(2.0, 0.5)));
-        assert!(clip_segment(Vec2::new(-1.0, 2.0), Vec2::new(3.0, 2.0), r).is_none());
-        let mut poly = vec![Vec2::new(-1.0, -1.0), Vec2::new(3.0, -1.0), Vec2::new(3.0, 2.0), Vec2::new(-1.0, 2.0)];
-        clip_to_rect(&mut poly, &mut Vec::new(), r);
-        let (area, c) = shoelace(&poly, Vec2::new(0.3, 0.3));
-        assert!((area - 2.0).abs() < 1e-15);
-        assert!((c - Vec2::new(1.0, 0.5)).norm() < 1e-15);
-    }
-
-    #[test]
-    fn pulling_inside_is_continuous_monotone_and_strictly_inside() {
-        let r = Rect::new(2.0, 1.0);
-        let m = 1e-3;
-        let xs = [-1e9, -5.0, -1e-3, 0.0, 5e-4, 1e-3, 0.5, 2.0 - 1e-3, 2.0 - 5e-4, 2.0, 2.0 + 1e-3, 7.0, 1e9];
-        let us: Vec<f64> = xs.iter().map(|&x| r.clip_open(Vec2::new(x, 0.5), m).x).collect();
-        assert!(us.windows(2).all(|w| w[0] < w[1]), "strictly increasing: {us:?}");
-        assert!(us.iter().all(|&u| u > 0.0 && u < 2.0));
-        assert_eq!(r.clip_open(Vec2::new(0.5, 0.25), m), Vec2::new(0.5, 0.25));
-        for x in [m, 2.0 - m] {
-            let (a, b) = (r.clip_open(Vec2::new(x - 1e-12, 0.5), m).x, r.clip_open(Vec2::new(x + 1e-12, 0.5), m).x);
-            assert!((a - b).abs() < 1e-11, "continuous at {x}");
-        }
-    }
-
-    #[test]
-    fn circumcenter_is_equidistant() {
-        let (a, b, c) = (Vec2::new(0.1, 0.2), Vec2::new(1.3, 0.1), Vec2::new(0.4, 0.9));
-        let o = circumcenter(a, b, c);
-        let (ra, rb, rc) = ((o - a).norm(), (o - b).norm(), (o - c).norm());
-        assert!((ra - rb).abs() < 1e-14 && (ra - rc).abs() < 1e-14);
-    }
-}

@@ -13,7 +13,7 @@ use common::{Motion, OwnedDomain, moving_domain};
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::{
-    Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LawKind, PARALLEL_MIN_GENERATORS,
+    Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, PARALLEL_MIN_GENERATORS,
     TransformKind,
 };
 
@@ -80,18 +80,18 @@ fn warm_coverage_steps_allocate_nothing() {
         }
         // Not tvd-c: faer re-analyses the sparsity pattern whenever a Voronoi neighbour changes,
         // and its supernodal LU allocates inside (docs/PERFORMANCE.md).
-        for law in [LawKind::Lloyd, LawKind::TvdD1, LawKind::BlockJacobi] {
+        for law in ["lloyd", "tvd-d1", "block-jacobi"] {
             for (transform, density) in [
                 (TransformKind::Perspective, DensityConfig::default()),
                 (TransformKind::Bilinear, DensityConfig::default()),
                 (TransformKind::Perspective, gaussian.clone()),
             ] {
-                let cfg = FollowersConfig { count, law, transform, density, ..FollowersConfig::default() };
+                let cfg = FollowersConfig { count, law: law.into(), transform, density, ..FollowersConfig::default() };
                 let blocks = match &pool {
                     Some(p) => p.install(|| blocks_per_run(&cfg, 8, 12)),
                     None => blocks_per_run(&cfg, 8, 12),
                 };
-                dhat::assert_eq!(blocks, 0, "N = {count}, {law:?}, {transform:?}, {:?}", cfg.density.kind);
+                dhat::assert_eq!(blocks, 0, "N = {count}, {law}, {transform:?}, {:?}", cfg.density.kind);
             }
         }
     }

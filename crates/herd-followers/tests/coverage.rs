@@ -4,10 +4,10 @@ mod common;
 use common::{Motion, moving_domain, rest_domain};
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
-use herd_followers::{Coverage, FollowersConfig, InitKind, LawKind, TransformKind};
+use herd_followers::{Coverage, FollowersConfig, InitKind, TransformKind};
 
-fn cfg(law: LawKind, count: usize) -> FollowersConfig {
-    FollowersConfig { law, count, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() }
+fn cfg(law: &str, count: usize) -> FollowersConfig {
+    FollowersConfig { law: law.into(), count, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() }
 }
 
 /// Runs `seconds` with coverage updates every `period` and Euler steps of `dt`.
@@ -30,7 +30,7 @@ fn lloyd_tvd_d1_and_tvd_c_drive_e_c_towards_zero_in_a_static_rectangle() {
     // value (both have slow shear modes in the 4 × 1 rectangle), and it never rises by more
     // than 1 % of E_c(0) over one update period. TVD-C from random states: see
     // `tvd_c_decays_like_exp_minus_k_t`.
-    for (law, fraction) in [(LawKind::Lloyd, 0.10), (LawKind::TvdD1, 0.03)] {
+    for (law, fraction) in [("lloyd", 0.10), ("tvd-d1", 0.03)] {
         for seed in [21, 22, 23] {
             let mut rng = seeded_stream(seed, Stream::FollowerInit);
             let mut cov = Coverage::new(&cfg(law, 20), &d, &mut rng).unwrap();
@@ -54,9 +54,9 @@ fn tvd_c_decays_like_exp_minus_k_t() {
         // Start from a well-mixed state (6 s of TVD-D1), as the MATH.md §9 reference does
         // ("well conditioned"): from raw random states I − J often passes near singularity.
         let mut rng = seeded_stream(100 + seed, Stream::FollowerInit);
-        let mut warm = Coverage::new(&cfg(LawKind::TvdD1, 20), &d, &mut rng).unwrap();
+        let mut warm = Coverage::new(&cfg("tvd-d1", 20), &d, &mut rng).unwrap();
         run_static(&mut warm, &d, 6.0, 0.005);
-        let c = FollowersConfig { gain: k, ..cfg(LawKind::TvdC, 20) };
+        let c = FollowersConfig { gain: k, ..cfg("tvd-c", 20) };
         let mut cov = Coverage::from_world_positions(&c, &d, warm.positions_world().to_vec()).unwrap();
         let mut fell_back = false;
         let steps = (1.0 / dt).round() as usize;
@@ -89,10 +89,10 @@ fn tvd_c_decays_like_exp_minus_k_t() {
 #[test]
 fn moving_domain_followers_stay_inside_and_converge() {
     for (transform, law) in [
-        (TransformKind::Perspective, LawKind::TvdD1),
-        (TransformKind::Perspective, LawKind::TvdC),
-        (TransformKind::Bilinear, LawKind::TvdD1),
-        (TransformKind::Perspective, LawKind::Lloyd),
+        (TransformKind::Perspective, "tvd-d1"),
+        (TransformKind::Perspective, "tvd-c"),
+        (TransformKind::Bilinear, "tvd-d1"),
+        (TransformKind::Perspective, "lloyd"),
     ] {
         // Rigid motion first, then rigid + deformation.
         for motion in [
@@ -103,17 +103,20 @@ fn moving_domain_followers_stay_inside_and_converge() {
             let c = FollowersConfig { transform, ..cfg(law, 20) };
             // TVD-C starts after 3 s of TVD-D1 (from random states it can stall at a
             // singular I − J, see the crate README).
-            let first = if law == LawKind::TvdC { LawKind::TvdD1 } else { law };
-            let mut cov =
-                Coverage::new(&FollowersConfig { law: first, ..c.clone() }, &moving_domain(10, motion, 0.0), &mut rng)
-                    .unwrap();
+            let first = if law == "tvd-c" { "tvd-d1" } else { law };
+            let mut cov = Coverage::new(
+                &FollowersConfig { law: first.into(), ..c.clone() },
+                &moving_domain(10, motion, 0.0),
+                &mut rng,
+            )
+            .unwrap();
             let (dt, period, t_end) = (0.001, 5, 6.0);
             let steps = (t_end / dt) as usize;
             let e0 = cov.evaluate(&moving_domain(10, motion, 0.0)).unwrap().e_c;
             let mut max_outside = 0;
             for k in 0..steps {
                 let d = moving_domain(10, motion, k as f64 * dt);
-                if k == steps / 2 && law == LawKind::TvdC {
+                if k == steps / 2 && law == "tvd-c" {
                     cov = Coverage::from_world_positions(&c, &d, cov.positions_world().to_vec()).unwrap();
                 }
                 if k % period == 0 {
@@ -126,7 +129,7 @@ fn moving_domain_followers_stay_inside_and_converge() {
             let m = *cov.evaluate(&d_end).unwrap();
             // tolerance: nobody leaves S(t); after 6 s E_c is below 3 % (10 % for Lloyd) of
             // its start value
-            let fraction = if law == LawKind::Lloyd { 0.1 } else { 0.03 };
+            let fraction = if law == "lloyd" { 0.1 } else { 0.03 };
             assert_eq!(max_outside, 0, "{transform:?} {law:?} {motion:?}");
             assert_eq!(m.outside, 0);
             assert!(m.e_c < fraction * e0, "{transform:?} {law:?} {motion:?}: E_c {e0} -> {}", m.e_c);
@@ -137,7 +140,7 @@ fn moving_domain_followers_stay_inside_and_converge() {
 #[test]
 fn recording_calls_change_neither_commands_nor_trajectories() {
     let motion = Motion { omega: 0.2, velocity: Vec2::new(0.8, -0.3), deform: 0.08, freq: 1.5 };
-    let c = cfg(LawKind::TvdD1, 30);
+    let c = cfg("tvd-d1", 30);
     let mut a =
         Coverage::new(&c, &moving_domain(10, motion, 0.0), &mut seeded_stream(5, Stream::FollowerInit)).unwrap();
     let mut b =
@@ -172,11 +175,10 @@ fn shoelace(p: &[Vec2]) -> f64 {
 fn followers_outside_are_counted_and_brought_back() {
     let d = rest_domain(10, Vec2::new(0.0, 0.0), 0.0, 1.0);
     // Head centre at the origin, heading +x: the body spans x ∈ [−4, 0], y ∈ [−0.5, 0.5].
-    let mut pts: Vec<Vec2> =
-        herd_followers::coverage::grid_points(10, 4.0, 1.0).map(|p| Vec2::new(-p.x, 0.5 - p.y)).collect();
+    let mut pts: Vec<Vec2> = common::grid_points(10, 4.0, 1.0).map(|p| Vec2::new(-p.x, 0.5 - p.y)).collect();
     pts.push(Vec2::new(-1.5, 1.2)); // beside the left rail
     pts.push(Vec2::new(0.6, 0.1)); // ahead of the head
-    let c = FollowersConfig { max_speed_mps: 3.0, ..cfg(LawKind::TvdD1, 12) };
+    let c = FollowersConfig { max_speed_mps: 3.0, ..cfg("tvd-d1", 12) };
     let mut cov = Coverage::from_world_positions(&c, &d, pts).unwrap();
     let r = *cov.update(&d).unwrap();
     assert_eq!(r.metrics.outside, 2);
@@ -197,7 +199,7 @@ fn followers_outside_are_counted_and_brought_back() {
 fn explicit_grid_and_random_init_place_followers_inside() {
     let d = rest_domain(10, Vec2::new(2.0, 1.0), 1.0, 1.5);
     for init in [InitKind::RandomInDomain, InitKind::Grid] {
-        let c = FollowersConfig { init, ..cfg(LawKind::TvdD1, 50) };
+        let c = FollowersConfig { init, ..cfg("tvd-d1", 50) };
         let mut cov = Coverage::new(&c, &d, &mut seeded_stream(1, Stream::FollowerInit)).unwrap();
         let locs = cov.locate_all(&d).unwrap();
         assert!(locs.iter().all(|l| l.mesh >= 1), "{init:?}");
@@ -229,7 +231,7 @@ fn explicit_grid_and_random_init_place_followers_inside() {
 fn coincident_followers_separate() {
     let d = rest_domain(6, Vec2::new(0.0, 0.0), 0.0, 1.0);
     let pts = vec![Vec2::new(-1.0, 0.0); 8];
-    let mut cov = Coverage::from_world_positions(&cfg(LawKind::TvdD1, 8), &d, pts).unwrap();
+    let mut cov = Coverage::from_world_positions(&cfg("tvd-d1", 8), &d, pts).unwrap();
     for _ in 0..3000 {
         cov.update(&d).unwrap();
         cov.advance(0.002).unwrap();
@@ -246,7 +248,7 @@ fn coincident_followers_separate() {
 fn a_single_follower_goes_to_the_centre_of_q() {
     let d = rest_domain(6, Vec2::new(1.0, 2.0), 0.4, 1.0);
     let mut cov =
-        Coverage::from_world_positions(&cfg(LawKind::TvdD1, 1), &d, vec![d.positions[0] * 0.9 + d.positions[5] * 0.1])
+        Coverage::from_world_positions(&cfg("tvd-d1", 1), &d, vec![d.positions[0] * 0.9 + d.positions[5] * 0.1])
             .unwrap();
     for _ in 0..2000 {
         cov.update(&d).unwrap();
@@ -276,8 +278,7 @@ fn large_n_results_do_not_depend_on_the_number_of_threads() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut rng = seeded_stream(9, Stream::FollowerInit);
-            let mut cov =
-                Coverage::new(&cfg(LawKind::TvdD1, count), &moving_domain(10, motion, 0.0), &mut rng).unwrap();
+            let mut cov = Coverage::new(&cfg("tvd-d1", count), &moving_domain(10, motion, 0.0), &mut rng).unwrap();
             let mut e_c = Vec::new();
             for k in 0..6 {
                 let d = moving_domain(10, motion, k as f64 * 0.005);

@@ -2,7 +2,7 @@
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::density::{Density, GaussianComponent};
-use herd_followers::{LawKind, LawSolver, Rect, VoronoiCells};
+use herd_followers::{BlockJacobi, CoverageLaw, Lloyd, Rect, TvdC, TvdD1, VoronoiCells};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 
@@ -32,7 +32,7 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
         12,
     );
     let mut vc = VoronoiCells::new();
-    let mut solver = LawSolver::new();
+    let (mut tvd_c, mut tvd_d1) = (TvdC::new(), TvdD1::new());
     let mut solved = 0;
     let mut max_cond2: f64 = 0.0;
     for trial in 0..40 {
@@ -42,7 +42,7 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
             (0..n).map(|_| Vec2::new(rng.random_range(0.0..4.0), rng.random_range(0.0..1.0))).collect();
         vc.compute(&pts, rect, &density, true).unwrap();
         let mut out = vec![Vec2::zeros(); n];
-        let outcome = solver.apply(LawKind::TvdC, 2.0, &vc, &mut out);
+        let outcome = tvd_c.velocities(2.0, &vc, &mut out);
         let a = dense_i_minus_j(&vc);
         let sv = a.singular_values();
         let exact_cond2 = sv.max() / sv.min();
@@ -66,19 +66,19 @@ fn tvd_c_solves_i_minus_j_and_estimates_its_condition() {
             solved += 1;
         }
         // D1 = (I + J) K e, block-Jacobi = (I − J_ii)⁻¹ K e_i
-        solver.apply(LawKind::TvdD1, 2.0, &vc, &mut out);
+        tvd_d1.velocities(2.0, &vc, &mut out);
         let two_i = DMatrix::<f64>::identity(2 * n, 2 * n) * 2.0;
         let d1 = (&two_i - &a) * &ke;
         for i in 0..n {
             assert!((out[i] - Vec2::new(d1[2 * i], d1[2 * i + 1])).norm() < 1e-12 * (1.0 + d1.norm()));
         }
-        solver.apply(LawKind::BlockJacobi, 2.0, &vc, &mut out);
+        BlockJacobi.velocities(2.0, &vc, &mut out);
         for i in 0..n {
             let blk = a.fixed_view::<2, 2>(2 * i, 2 * i).into_owned();
             let want = blk.try_inverse().unwrap() * Vec2::new(ke[2 * i], ke[2 * i + 1]);
             assert!((out[i] - want).norm() < 1e-9 * (1.0 + want.norm()));
         }
-        solver.apply(LawKind::Lloyd, 2.0, &vc, &mut out);
+        Lloyd.velocities(2.0, &vc, &mut out);
         assert!((out[0] - Vec2::new(ke[0], ke[1])).norm() < 1e-15);
     }
     assert!(solved > 5, "{solved}");

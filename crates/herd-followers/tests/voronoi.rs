@@ -1,5 +1,7 @@
 //! Voronoi cells, centroids and ∂C/∂p in a rectangle (MATH.md §5.1–5.2).
 #![allow(non_snake_case)]
+mod common;
+
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::density::{Density, GaussianComponent};
@@ -244,7 +246,7 @@ fn duplicate_and_coincident_generators_do_not_panic() {
 fn grid_generators_have_no_zero_length_ridge_neighbours() {
     // Cocircular quadruples: the diagonal Delaunay edge has a zero-length ridge.
     let rect = Rect::new(4.0, 1.0);
-    let pts: Vec<Vec2> = herd_followers::coverage::grid_points(33, 4.0, 1.0).collect();
+    let pts: Vec<Vec2> = common::grid_points(33, 4.0, 1.0).collect();
     let mut vc = VoronoiCells::new();
     vc.compute(&pts, rect, &Density::Uniform, true).unwrap();
     // grid_points picks 11 columns × 3 rows: a full grid.

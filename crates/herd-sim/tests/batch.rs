@@ -59,7 +59,7 @@ fn expansion_is_ordered_with_stable_ids_named_after_themselves() {
     for (run, (k, law, seed)) in plan.runs.iter().zip(expect) {
         let c = &run.scenario.config;
         assert_eq!((c.leaders.stiffness, c.sim.seed, run.seed), (k, seed, seed));
-        assert_eq!(toml::Value::try_from(c.followers.law).unwrap().as_str(), Some(law));
+        assert_eq!(toml::Value::try_from(&c.followers.law).unwrap().as_str(), Some(law));
         assert_eq!(run.case, None);
     }
     let case = &plan.runs[8];

@@ -123,3 +123,14 @@ pub fn boundary_distance(poly: &[Vec2], p: Vec2) -> f64 {
         })
         .fold(f64::INFINITY, f64::min)
 }
+
+/// `n` cell centres of a near-square grid over `[0, width] × [0, height]`, row by row (the
+/// same grid as `init = "grid"`).
+pub fn grid_points(n: usize, width: f64, height: f64) -> impl Iterator<Item = Vec2> {
+    let cols = ((n as f64 * width / height).sqrt().round() as usize).clamp(1, n.max(1));
+    let rows = n.div_ceil(cols).max(1);
+    (0..n).map(move |k| {
+        let (r, c) = (k / cols, k % cols);
+        Vec2::new((c as f64 + 0.5) * width / cols as f64, (r as f64 + 0.5) * height / rows as f64)
+    })
+}

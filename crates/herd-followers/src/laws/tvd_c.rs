@@ -1,54 +1,39 @@
-//! Coverage laws in the static virtual rectangle (MATH.md §5.3).
+//! `tvd-c`: `(I − ∂C/∂p) p̃̇ = K e` by faer's sparse LU, with a conditioning safeguard.
 //!
-//! With `e = C̃ − p̃` stacked and `J = ∂C̃/∂p̃` from [`VoronoiCells`]:
-//!
-//! * `lloyd`: `p̃̇ = K e`;
-//! * `tvd-d1`: `p̃̇_i = K e_i + Σ_{j ∈ N_i ∪ {i}} J_ij K e_j` (one-hop, the paper's decentralised law);
-//! * `tvd-c`: `(I − J) p̃̇ = K e` solved by faer's sparse LU. The 2-norm condition number
-//!   σ_max/σ_min of A = I − J is estimated with a few power iterations: σ_max² on AᵀA (sparse
-//!   products with the Jacobian blocks) and 1/σ_min² on A⁻¹A⁻ᵀ (solves with the LU factors and
-//!   their transpose, started from the solution itself, which A⁻¹ has already tilted towards the
-//!   smallest singular direction). Both are lower bounds that are usually tight. When the
-//!   estimate exceeds [`TVD_C_MAX_CONDITION`], the factorisation fails or the solution is not
-//!   finite, the law falls back to `tvd-d1` for that step and says so in [`LawOutcome`].
-//!   A is assembled directly in compressed sparse columns; its pattern, faer's symbolic
-//!   analysis (redone only when the pattern changes), the numeric factors and faer's work
-//!   space are kept in [`LawSolver`], so a step with an unchanged pattern does not allocate
-//!   on faer's simplicial path (its supernodal numeric factorisation still does);
-//! * `block-jacobi`: `p̃̇_i = (I − J_ii)⁻¹ K e_i` (Lloyd for a block with |det| < 1e-12).
+//! The 2-norm condition number σ_max/σ_min of A = I − J is estimated with a few power
+//! iterations: σ_max² on AᵀA (sparse products with the Jacobian blocks) and 1/σ_min² on
+//! A⁻¹A⁻ᵀ (solves with the LU factors and their transpose, started from the solution itself,
+//! which A⁻¹ has already tilted towards the smallest singular direction). Both are lower bounds
+//! that are usually tight. When the estimate exceeds [`TVD_C_MAX_CONDITION`], the factorisation
+//! fails or the solution is not finite, the law falls back to `tvd-d1` for that step and says so
+//! in [`LawOutcome`]. A is assembled directly in compressed sparse columns; its pattern, faer's
+//! symbolic analysis (redone only when the pattern changes), the numeric factors and faer's
+//! work space are kept in [`TvdC`], so a step with an unchanged pattern does not allocate on
+//! faer's simplicial path (its supernodal numeric factorisation still does).
 
-use crate::config::LawKind;
-use crate::voronoi::{VoronoiCells, min_split};
+use super::{CoverageLaw, LawOutcome, TvdD1, gained_errors};
+use crate::voronoi::VoronoiCells;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 use herd_core::Vec2;
-use rayon::prelude::*;
 
-/// cond₁(I − J) above which `tvd-c` falls back to `tvd-d1` (MATH.md §5.3).
+/// The 2-norm condition number cond₂(I − J) = σ_max/σ_min (as estimated by power iterations)
+/// above which `tvd-c` falls back to `tvd-d1` (MATH.md §5.3).
 pub const TVD_C_MAX_CONDITION: f64 = 1e3;
 
-/// What the law did in one evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LawOutcome {
-    /// `tvd-c` only: the conditioning estimate of I − J (None when the LU failed).
-    pub condition_estimate: Option<f64>,
-    /// `tvd-c` only: true when the step fell back to `tvd-d1`.
-    pub fell_back: bool,
-}
-
-/// Reusable buffers for the laws.
+/// The centralised law: `(I − J) p̃̇ = K e` by a sparse LU solve, falling back to `tvd-d1`
+/// for a step whose estimated cond₂(I − J) exceeds [`TVD_C_MAX_CONDITION`]. Keeps the
+/// sparsity pattern, faer's symbolic analysis, the numeric factors and the work space.
 #[derive(Debug, Default)]
-pub struct LawSolver {
+pub struct TvdC {
     ke: Vec<Vec2>,
-    /// TVD-D1 scratch: K e and the result in the cells' slot order.
-    ke_slot: Vec<Vec2>,
-    v_slot: Vec<Vec2>,
     rhs: Vec<f64>,
     work: Vec<f64>,
     x: Vec<f64>,
     lu: SparseLu,
+    fallback: TvdD1,
 }
 
 /// A = I − J in compressed sparse columns and its LU factors, all kept across steps: the
@@ -175,72 +160,21 @@ impl SparseLu {
     }
 }
 
-impl LawSolver {
+impl TvdC {
+    /// The `followers.law` name.
+    pub const NAME: &'static str = "tvd-c";
+
     /// Empty buffers.
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Virtual velocities `out[i]` of the generators `cells.generators()` under `law` with gain
-    /// `gain`. `cells` must have a Jacobian for every law except `lloyd`.
-    pub fn apply(&mut self, law: LawKind, gain: f64, cells: &VoronoiCells, out: &mut [Vec2]) -> LawOutcome {
-        let n = cells.len().min(out.len());
-        self.ke.clear();
-        self.ke.extend(cells.centroids().iter().zip(cells.generators()).take(n).map(|(c, p)| (c - p) * gain));
-        let mut outcome = LawOutcome::default();
-        match law {
-            LawKind::Lloyd => out[..n].copy_from_slice(&self.ke),
-            LawKind::TvdD1 => self.d1(cells, &mut out[..n]),
-            LawKind::BlockJacobi => {
-                for i in 0..n {
-                    let a = nalgebra::Matrix2::identity() - cells.jacobian_diagonal(i);
-                    out[i] = if a.determinant().abs() > 1e-12 {
-                        a.try_inverse().map(|inv| inv * self.ke[i]).unwrap_or(self.ke[i])
-                    } else {
-                        self.ke[i]
-                    };
-                }
-            }
-            LawKind::TvdC => {
-                outcome = self.centralised(cells, &mut out[..n]);
-                if outcome.fell_back {
-                    self.d1(cells, &mut out[..n]);
-                }
-            }
-        }
-        outcome
-    }
-
-    /// TVD-D1, row by row in the cells' slot (Morton) order, so that the neighbours' K e read
-    /// memory that is close together; then scattered back to generator ids.
-    fn d1(&mut self, cells: &VoronoiCells, out: &mut [Vec2]) {
-        let ids = cells.slot_ids();
-        let diag = cells.slot_diagonal();
-        self.ke_slot.clear();
-        self.ke_slot.extend(ids.iter().map(|&i| self.ke.get(i as usize).copied().unwrap_or_else(Vec2::zeros)));
-        self.v_slot.resize(ids.len(), Vec2::zeros());
-        let ke = &self.ke_slot;
-        let row = |(k, o): (usize, &mut Vec2)| {
-            let (js, blocks) = cells.slot_row(k);
-            let mut v = ke[k] + diag.get(k).map_or_else(Vec2::zeros, |d| d * ke[k]);
-            for (&j, b) in js.iter().zip(blocks) {
-                v += b * ke[j as usize];
-            }
-            *o = v;
-        };
-        self.v_slot.par_iter_mut().enumerate().with_min_len(min_split(out.len(), 1024)).for_each(row);
-        for (&i, v) in ids.iter().zip(&self.v_slot) {
-            if let Some(o) = out.get_mut(i as usize) {
-                *o = *v;
-            }
-        }
-    }
-
-    fn centralised(&mut self, cells: &VoronoiCells, out: &mut [Vec2]) -> LawOutcome {
+    fn centralised(&mut self, gain: f64, cells: &VoronoiCells, out: &mut [Vec2]) -> LawOutcome {
         let n = out.len();
         let dim = 2 * n;
         let fail = LawOutcome { condition_estimate: None, fell_back: true };
         let Self { ke, rhs, work, x, lu, .. } = self;
+        gained_errors(cells, gain, n, ke);
         if !lu.assemble(cells, n) || !lu.analyse(dim) {
             return fail;
         }
@@ -274,6 +208,25 @@ impl LawSolver {
             for (i, o) in out.iter_mut().enumerate() {
                 *o = Vec2::new(x[2 * i], x[2 * i + 1]);
             }
+        }
+        outcome
+    }
+}
+
+impl CoverageLaw for TvdC {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn needs_jacobian(&self) -> bool {
+        true
+    }
+
+    fn velocities(&mut self, gain: f64, cells: &VoronoiCells, v_virtual: &mut [Vec2]) -> LawOutcome {
+        let n = cells.len().min(v_virtual.len());
+        let outcome = self.centralised(gain, cells, &mut v_virtual[..n]);
+        if outcome.fell_back {
+            self.fallback.apply(gain, cells, &mut v_virtual[..n]);
         }
         outcome
     }
