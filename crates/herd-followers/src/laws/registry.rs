@@ -51,7 +51,13 @@ impl LawRegistry {
     where
         F: Fn(&FollowersConfig) -> Result<Box<dyn CoverageLaw>, FollowerError> + Send + Sync + 'static,
     {
-        let (name, constructor): (String, LawConstructor) = (name.into(), Arc::new(constructor));
+        self.register_constructor(name, Arc::new(constructor))
+    }
+
+    /// [`Self::register`] with a constructor that is already shared (e.g. taken from another
+    /// registry).
+    pub fn register_constructor(&mut self, name: impl Into<String>, constructor: LawConstructor) -> &mut Self {
+        let name = name.into();
         match self.entries.iter_mut().find(|(n, _)| *n == name) {
             Some(entry) => entry.1 = constructor,
             None => self.entries.push((name, constructor)),
