@@ -3,7 +3,7 @@
 //!
 //! Followers move a few millimetres between two coverage updates, so the previous
 //! triangulation is almost always still a valid triangulation of the moved points, and only a
-//! handful of its edges stop being Delaunay. [`Triangulation::update`] therefore
+//! handful of its edges stop being Delaunay. `Triangulation::update` therefore
 //!
 //! 1. moves the vertices and checks, with the exact `orient2d` predicate (a parallel scan),
 //!    that every triangle is still strictly counter-clockwise. The hull is the fixed square of
@@ -17,7 +17,7 @@
 //!    predicate (an illegal edge of a valid triangulation is always flippable, and the flips end
 //!    at a Delaunay triangulation);
 //! 4. rebuilds from scratch with `spade`'s bulk load only on the first call, when the point
-//!    count or the rectangle changes, when more than [`MAX_RELOCATED`] vertices would need
+//!    count or the rectangle changes, when more than `MAX_RELOCATED` (256) vertices would need
 //!    relocating, or in a degenerate case of the relocation (a vertex on another vertex or on
 //!    the hull, a star that cannot be flipped down).
 //!
@@ -86,7 +86,7 @@ impl HasPosition for Site {
     }
 }
 
-/// How the last [`Triangulation::update`] got its triangulation.
+/// How the last update of the triangulation got its triangulation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TriangulationStats {
     /// True when it was rebuilt from scratch by `spade`'s bulk load.

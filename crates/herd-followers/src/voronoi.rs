@@ -2,7 +2,9 @@
 //!
 //! [`VoronoiCells::compute`] keeps a Delaunay triangulation of the generators plus four far
 //! "ghost" points (so every real cell is bounded): `spade` bulk-loads it the first time, and
-//! later calls repair the previous one by exact edge flips ([`crate::delaunay`]). The Voronoi
+//! later calls repair the previous one with exact predicates (edge flips, relocation of the
+//! few vertices whose triangles turned over); `spade` rebuilds it only when N or the rectangle
+//! changes, in a degenerate case or beyond 256 relocations ([`crate::delaunay`]). The Voronoi
 //! vertices are the triangles' circumcentres; each cell is clipped to the rectangle
 //! (Sutherland–Hodgman, only for cells that cross it), and its mass, centroid and, on request,
 //! the sparse block Jacobian ∂C/∂p follow from the boundary integrals over the Voronoi ridges
@@ -11,7 +13,7 @@
 //! neighbours.
 //!
 //! The cell pass works in fixed chunks of generators, on the rayon pool from
-//! [`PARALLEL_MIN_GENERATORS`] on; each generator's results depend only on the triangulation,
+//! [`crate::PARALLEL_MIN_GENERATORS`] on; each generator's results depend only on the triangulation,
 //! so they are the same whatever the number of threads. All buffers are reused between calls:
 //! a repaired step allocates nothing once warm; a rebuild allocates inside `spade`.
 //!
