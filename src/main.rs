@@ -378,7 +378,11 @@ fn batch(args: BatchArgs) -> Result<()> {
             }),
             failed: std::sync::atomic::AtomicUsize::new(0),
         };
-        let options = herd_sim::BatchOptions { jobs: args.jobs.map_or(0, |j| j as usize), shard: args.shard };
+        let options = herd_sim::BatchOptions {
+            jobs: args.jobs.map_or(0, |j| j as usize),
+            shard: args.shard,
+            ..herd_sim::BatchOptions::default()
+        };
         let report = herd_sim::run_batch(&plan, &out, &options, &progress).map_err(batch_error);
         if let Some(bar) = &progress.bar {
             bar.finish_and_clear();

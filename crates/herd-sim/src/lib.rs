@@ -47,6 +47,7 @@ pub mod metrics;
 pub mod outcome;
 pub mod output;
 pub mod plan;
+pub mod registry;
 pub mod run;
 pub mod scenario;
 pub mod simulation;
@@ -54,13 +55,17 @@ pub mod sink;
 pub mod summary;
 pub mod world;
 
-pub use batch::{BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, merge_batch, run_batch};
+pub use batch::{
+    BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, load_batch_with, merge_batch, run_batch,
+};
 pub use metrics::MetricsRow;
 pub use outcome::{Divergence, Outcome};
 pub use output::OutputError;
+pub use registry::Registries;
 pub use run::{RunMode, RunObserver, RunReport, run_scenario};
 pub use scenario::{
-    LoadedScenario, Location, OutputConfig, Scenario, ScenarioError, SimConfig, load_scenario, parse_scenario,
+    LoadedScenario, Location, OutputConfig, Scenario, ScenarioError, SimConfig, load_scenario, load_scenario_with,
+    parse_scenario, parse_scenario_with,
 };
 pub use simulation::{Simulation, SimulationBuilder};
 pub use sink::{Sink, SinkError};

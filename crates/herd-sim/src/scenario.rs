@@ -7,6 +7,7 @@
 
 use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
+use crate::registry::Registries;
 use herd_core::error::require_positive;
 use herd_core::{GoalConfig, InvalidKey, Pose2, StartConfig, Vec2, World, WorldConfig};
 use herd_followers::FollowersConfig;
@@ -226,9 +227,16 @@ impl Scenario {
         self.world.resolve();
     }
 
-    /// Validates every section and the relations between them; builds the geometry.
-    /// Key paths in errors are absolute (`leaders.count`).
+    /// Validates every section and the relations between them against the built-in
+    /// planners and laws; builds the geometry. Key paths in errors are absolute
+    /// (`leaders.count`).
     pub fn validate(&self) -> Result<(World, Pose2, Vec2), InvalidKey> {
+        self.validate_with(&Registries::default())
+    }
+
+    /// [`Scenario::validate`] with the names `registries` knows (`planner.kind`,
+    /// `followers.law`).
+    pub fn validate_with(&self, registries: &Registries) -> Result<(World, Pose2, Vec2), InvalidKey> {
         if !is_folder_name(&self.name) {
             return Err(InvalidKey::new("name", format!("{:?} cannot name a run folder", self.name)));
         }
@@ -237,7 +245,7 @@ impl Scenario {
         let goal = self.goal.point().map_err(|e| e.within("goal"))?;
         self.planner.validate().map_err(|e| e.within("planner"))?;
         self.leaders.validate().map_err(|e| e.within("leaders"))?;
-        self.followers.validate().map_err(|e| e.within("followers"))?;
+        self.followers.validate_with(&registries.laws).map_err(|e| e.within("followers"))?;
         self.sim.validate().map_err(|e| e.within("sim"))?;
         self.output.validate().map_err(|e| e.within("output"))?;
         let dt = self.sim.dt_s;
@@ -278,20 +286,34 @@ impl Scenario {
     }
 }
 
-/// Reads, parses, resolves and validates a scenario file.
+/// Reads, parses, resolves and validates a scenario file (built-in planners and laws).
 pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
+    load_scenario_with(path, &Registries::default())
+}
+
+/// [`load_scenario`] accepting the planner kinds and coverage laws of `registries`.
+pub fn load_scenario_with(path: &Path, registries: &Registries) -> Result<LoadedScenario, ScenarioError> {
     let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
-    parse_scenario(&text, path)
+    parse_scenario_with(&text, path, registries)
 }
 
 /// Parses, resolves and validates scenario text; `origin` names it in messages and gives the
 /// default run name.
 pub fn parse_scenario(text: &str, origin: &Path) -> Result<LoadedScenario, ScenarioError> {
+    parse_scenario_with(text, origin, &Registries::default())
+}
+
+/// [`parse_scenario`] accepting the planner kinds and coverage laws of `registries`.
+pub fn parse_scenario_with(
+    text: &str,
+    origin: &Path,
+    registries: &Registries,
+) -> Result<LoadedScenario, ScenarioError> {
     // Where keys are is only needed for an error message.
     let index = || DocIndex::new(text);
     let mut config: Scenario = toml::from_str(text).map_err(|e| index().parse_error(origin, &e))?;
     config.resolve(origin);
-    let (world, start, goal) = config.validate().map_err(|e| ScenarioError::Invalid {
+    let (world, start, goal) = config.validate_with(registries).map_err(|e| ScenarioError::Invalid {
         location: index().locate(origin, &KeyPath::from_document_key(&e.key)),
         key: e.key,
         message: e.message,

@@ -30,6 +30,7 @@ use crate::metrics::{MetricsRow, MetricsTally};
 use crate::outcome::{Divergence, Outcome};
 use crate::output::{ensure_dir, write_atomic};
 use crate::plan::plan;
+use crate::registry::Registries;
 use crate::run::{RunMode, RunObserver, RunReport};
 use crate::sink::{FollowerFrame, Frame, RunEnd, RunStart, Sink, names, standard_sinks};
 use crate::summary::RunSummary;
@@ -37,7 +38,7 @@ use crate::world::{StaticWorld, WorldModel};
 use crate::{LoadedScenario, SimError};
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{InvalidKey, LeaderDomain, Mesh, PathPlanner, ReferenceSample, ReferenceTrajectory, Vec2, World};
-use herd_followers::{Coverage, FollowerError, FollowerLocation};
+use herd_followers::{Coverage, CoverageLaw, FollowerError, FollowerLocation, FollowerModel, SingleIntegrator};
 use herd_leaders::{LeaderError, LeaderNetwork};
 use herd_planner::PlannedReference;
 use std::path::{Path, PathBuf};
@@ -53,6 +54,9 @@ pub struct SimulationBuilder {
     mode: RunMode,
     planner: Option<Box<dyn PathPlanner>>,
     world: Option<Box<dyn WorldModel>>,
+    law: Option<Box<dyn CoverageLaw>>,
+    model: Option<Box<dyn FollowerModel>>,
+    registries: Registries,
     out_dir: Option<PathBuf>,
     sinks: Vec<Box<dyn Sink>>,
 }
@@ -63,6 +67,9 @@ impl std::fmt::Debug for SimulationBuilder {
             .field("scenario", &self.scenario.config.name)
             .field("mode", &self.mode)
             .field("planner", &self.planner)
+            .field("law", &self.law)
+            .field("model", &self.model)
+            .field("registries", &self.registries)
             .field("out_dir", &self.out_dir)
             .field("sinks", &self.sinks.iter().map(|s| s.name().to_owned()).collect::<Vec<_>>())
             .finish_non_exhaustive()
@@ -80,6 +87,26 @@ impl SimulationBuilder {
     /// scenario (`scenario.toml`) then records `planner.kind = planner.kind()`.
     pub fn planner(mut self, planner: Box<dyn PathPlanner>) -> Self {
         self.planner = Some(planner);
+        self
+    }
+
+    /// Resolves `planner.kind` and `followers.law` in `registries` (default: the built-ins).
+    pub fn registries(mut self, registries: Registries) -> Self {
+        self.registries = registries;
+        self
+    }
+
+    /// Runs the followers with this coverage law instead of the one `followers.law` names.
+    /// The resolved scenario then records `followers.law = law.name()`.
+    pub fn law(mut self, law: Box<dyn CoverageLaw>) -> Self {
+        self.law = Some(law);
+        self
+    }
+
+    /// Moves the followers with this motion model instead of the single integrator with
+    /// `followers.max_speed_mps`.
+    pub fn follower_model(mut self, model: Box<dyn FollowerModel>) -> Self {
+        self.model = Some(model);
         self
     }
 
@@ -107,10 +134,14 @@ impl SimulationBuilder {
     /// a rejected initial state), planning failures and outputs that cannot be opened. A
     /// coverage update that fails at t = 0 is not an error: the run ends at once, diverged.
     pub fn build(self) -> Result<Simulation, SimError> {
-        let SimulationBuilder { mut scenario, mode, planner, world, out_dir, sinks: extra } = self;
+        let SimulationBuilder { mut scenario, mode, planner, world, law, model, registries, out_dir, sinks: extra } =
+            self;
         let planned = plan(&scenario, planner.as_deref())?;
         if let Some(p) = &planner {
             scenario.config.planner.kind = p.kind().to_owned();
+        }
+        if let Some(l) = &law {
+            scenario.config.followers.law = l.name().to_owned();
         }
         let cfg = &scenario.config;
         let (seed, dt_s) = (cfg.sim.seed, cfg.sim.dt_s);
@@ -118,10 +149,15 @@ impl SimulationBuilder {
             .map_err(leader_error)?;
         network.check_time_step(dt_s).map_err(leader_error)?;
         let coverage = match mode {
-            RunMode::Full => Some(
-                Coverage::new(&cfg.followers, &network, &mut seeded_stream(seed, Stream::FollowerInit))
-                    .map_err(follower_error)?,
-            ),
+            RunMode::Full => {
+                let law = match law {
+                    Some(l) => l,
+                    None => registries.laws.build(&cfg.followers).map_err(follower_error)?,
+                };
+                let model = model.unwrap_or_else(|| Box::new(SingleIntegrator::from_config(&cfg.followers)));
+                let rng = &mut seeded_stream(seed, Stream::FollowerInit);
+                Some(Coverage::with_parts(&cfg.followers, &network, rng, law, model).map_err(follower_error)?)
+            }
             RunMode::LeadersOnly => None,
         };
         let mut sinks = Vec::new();
@@ -225,6 +261,9 @@ impl Simulation {
             mode: RunMode::Full,
             planner: None,
             world: None,
+            law: None,
+            model: None,
+            registries: Registries::default(),
             out_dir: None,
             sinks: Vec::new(),
         }

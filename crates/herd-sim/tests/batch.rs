@@ -99,7 +99,8 @@ fn batch_member_alone_gives_the_same_bytes_and_the_batch_files_are_deterministic
     let batch = write_batch(dir.path(), SWEEP);
     let plan = load_batch(&batch).unwrap();
     let out = dir.path().join("out");
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!((report.total, report.ran, report.skipped), (10, 10, 0));
     assert!(report.missing.is_empty());
     for name in ["batch.csv", "batch.json", "sweep.svg"] {
@@ -159,7 +160,7 @@ fn resume_redoes_only_incomplete_runs() {
     let batch = write_batch(dir.path(), SWEEP);
     let plan = load_batch(&batch).unwrap();
     let out = dir.path().join("out");
-    run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     let before = read(&out.join("batch.csv"));
     let summaries: Vec<PathBuf> = plan.runs.iter().map(|r| run_dir(&out, &r.id).join("summary.json")).collect();
     let times: Vec<SystemTime> = summaries.iter().map(|p| mtime(p)).collect();
@@ -174,7 +175,8 @@ fn resume_redoes_only_incomplete_runs() {
     std::fs::copy(&summaries[0], &summaries[4]).unwrap();
     std::thread::sleep(Duration::from_millis(20));
 
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!((report.ran, report.skipped), (4, 6));
     for (i, p) in summaries.iter().enumerate() {
         assert!(p.is_file());
@@ -184,7 +186,8 @@ fn resume_redoes_only_incomplete_runs() {
     assert!(!d6.join(".leaders.csv.partial").exists(), "the incomplete folder was cleared");
     assert_eq!(without_wall_time(&before), without_wall_time(&read(&out.join("batch.csv"))));
     // Nothing left to do.
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 1, shard: None }, &()).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 1, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!((report.ran, report.skipped), (0, 10));
 }
 
@@ -214,7 +217,8 @@ base = "base.toml"
         }
     }
     let count = Count(AtomicUsize::new(0), AtomicUsize::new(0));
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &count).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &count).unwrap();
     assert_eq!((count.0.load(Ordering::Relaxed), count.1.load(Ordering::Relaxed)), (3, 1));
     assert_eq!(report.counts.get("failed"), Some(&1));
     assert_eq!(report.counts.get("time_limit"), Some(&2));
@@ -229,7 +233,8 @@ base = "base.toml"
     assert_eq!(json["counts"]["failed"], 1);
     assert_eq!(json["runs"][2]["status"], "failed");
     // A re-run treats the failure as done.
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!((report.ran, report.skipped), (0, 3));
 }
 
@@ -240,14 +245,16 @@ fn the_union_of_the_shards_is_exactly_the_full_batch() {
     let batch = write_batch(dir.path(), SWEEP);
     let plan = load_batch(&batch).unwrap();
     let full = dir.path().join("full");
-    run_batch(&plan, &full, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    run_batch(&plan, &full, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
 
     let sharded = dir.path().join("sharded");
     let mut seen = vec![];
     for k in 0..3 {
         let shard = Shard { index: k, count: 3 };
         let ids: Vec<String> = plan.selected(Some(shard)).map(|r| r.id.clone()).collect();
-        let report = run_batch(&plan, &sharded, &BatchOptions { jobs: 1, shard: Some(shard) }, &()).unwrap();
+        let report =
+            run_batch(&plan, &sharded, &BatchOptions { jobs: 1, shard: Some(shard), ..BatchOptions::default() }, &())
+                .unwrap();
         assert_eq!((report.total, report.ran), (ids.len(), ids.len()));
         assert!(report.files.is_empty(), "a shard does not write the batch files");
         if k == 0 {
@@ -369,7 +376,7 @@ fn sigkill_child_process() {
     let Ok(out) = std::env::var(CHILD_ENV) else { return };
     let out = PathBuf::from(out);
     let plan = load_batch(&out.join("b.toml")).unwrap();
-    run_batch(&plan, &out.join("out"), &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    run_batch(&plan, &out.join("out"), &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
 }
 
 #[test]
@@ -403,7 +410,8 @@ fn sigkill_loses_no_finished_run() {
     assert!(!out.join("batch.csv").exists());
 
     std::thread::sleep(Duration::from_millis(20));
-    let report = run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    let report =
+        run_batch(&plan, &out, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!(report.skipped, finished.len(), "every run finished before the kill is kept");
     assert_eq!(report.ran, summaries.len() - finished.len());
     for (&i, t) in finished.iter().zip(&times) {
@@ -418,6 +426,6 @@ fn sigkill_loses_no_finished_run() {
     }
     // The resumed batch equals a batch run without interruption.
     let clean = dir.path().join("clean");
-    run_batch(&plan, &clean, &BatchOptions { jobs: 2, shard: None }, &()).unwrap();
+    run_batch(&plan, &clean, &BatchOptions { jobs: 2, shard: None, ..BatchOptions::default() }, &()).unwrap();
     assert_eq!(without_wall_time(&read(&clean.join("batch.csv"))), without_wall_time(&read(&out.join("batch.csv"))));
 }

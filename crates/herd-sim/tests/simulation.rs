@@ -258,3 +258,107 @@ fn a_leaders_only_run_has_no_followers() {
     assert!(sim.followers().is_none());
     assert!(sim.latest_metrics().coverage_error.is_none());
 }
+
+/// Lloyd at half the gain: a law of the caller's own.
+#[derive(Debug)]
+struct HalfLloyd;
+
+impl herd_followers::CoverageLaw for HalfLloyd {
+    fn name(&self) -> &str {
+        "half-lloyd"
+    }
+    fn needs_jacobian(&self) -> bool {
+        false
+    }
+    fn velocities(
+        &mut self,
+        gain: f64,
+        cells: &herd_followers::VoronoiCells,
+        v_virtual: &mut [Vec2],
+    ) -> herd_followers::LawOutcome {
+        for ((v, c), p) in v_virtual.iter_mut().zip(cells.centroids()).zip(cells.generators()) {
+            *v = (c - p) * (0.5 * gain);
+        }
+        herd_followers::LawOutcome::default()
+    }
+}
+
+fn with_half_lloyd() -> herd_sim::Registries {
+    let mut registries = herd_sim::Registries::default();
+    registries.laws.register("half-lloyd", |_: &herd_followers::FollowersConfig| {
+        Ok(Box::new(HalfLloyd) as Box<dyn herd_followers::CoverageLaw>)
+    });
+    registries
+}
+
+#[test]
+fn a_law_registered_at_run_time_is_selected_by_name_in_a_scenario() {
+    let text = SCENARIO.replace("count = 12", "count = 12\nlaw = \"half-lloyd\"");
+    let err = parse_scenario(&text, Path::new("api.toml")).unwrap_err();
+    assert_eq!(err.key(), Some("followers.law"), "{err}");
+    assert!(err.to_string().contains("\"half-lloyd\"") && err.to_string().contains("api.toml:"), "{err}");
+    let registries = with_half_lloyd();
+    let loaded = herd_sim::parse_scenario_with(&text, Path::new("api.toml"), &registries).unwrap();
+    let mut sim = Simulation::builder(loaded).registries(registries).build().unwrap();
+    assert_eq!(sim.followers().unwrap().law_name(), "half-lloyd");
+    sim.run_to_end().unwrap();
+    let report = sim.finish().unwrap();
+    let (e0, e1) =
+        (report.summary.metrics.coverage_error_initial.unwrap(), report.summary.metrics.coverage_error_final);
+    assert!(e1.unwrap() < 0.5 * e0, "E_c {e0} → {e1:?}");
+}
+
+#[test]
+fn a_batch_sweeps_over_a_registered_law() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("api.toml");
+    std::fs::write(&base, SCENARIO.replace("t_max_s = 6.0", "t_max_s = 1.0")).unwrap();
+    let batch = "name = \"laws\"\nbase = \"api.toml\"\n[sweep]\n\"followers.law\" = [\"lloyd\", \"half-lloyd\"]\n";
+    let path = dir.path().join("laws.toml");
+    std::fs::write(&path, batch).unwrap();
+    assert!(herd_sim::load_batch(&path).is_err(), "half-lloyd is not a built-in");
+    let registries = with_half_lloyd();
+    let plan = herd_sim::load_batch_with(&path, &registries).unwrap();
+    assert_eq!(plan.runs.len(), 2);
+    let options = herd_sim::BatchOptions { jobs: 1, registries, ..Default::default() };
+    let report = herd_sim::run_batch(&plan, &dir.path().join("out"), &options, &()).unwrap();
+    assert_eq!(report.ran, 2);
+    assert!(report.missing.is_empty());
+    let csv = std::fs::read_to_string(dir.path().join("out/batch.csv")).unwrap();
+    assert!(csv.contains(",half-lloyd,") && !csv.contains("failed"), "{csv}");
+}
+
+#[test]
+fn a_callers_law_and_model_replace_the_scenarios() {
+    /// Moves every follower at a tenth of its command.
+    #[derive(Debug)]
+    struct Sluggish;
+    impl herd_followers::FollowerModel for Sluggish {
+        fn name(&self) -> &str {
+            "sluggish"
+        }
+        fn command(&mut self, _p: &[Vec2], desired: &[Vec2], velocities: &mut [Vec2]) -> usize {
+            for (v, d) in velocities.iter_mut().zip(desired) {
+                *v = d * 0.1;
+            }
+            0
+        }
+        fn advance(&mut self, positions: &mut [Vec2], velocities: &mut [Vec2], dt_s: f64) {
+            for (p, v) in positions.iter_mut().zip(velocities.iter()) {
+                *p += v * dt_s;
+            }
+        }
+    }
+    let mut sim =
+        Simulation::builder(scenario("")).law(Box::new(HalfLloyd)).follower_model(Box::new(Sluggish)).build().unwrap();
+    assert_eq!(sim.scenario().config.followers.law, "half-lloyd");
+    let followers = sim.followers().unwrap();
+    assert_eq!((followers.law_name(), followers.model_name()), ("half-lloyd", "sluggish"));
+    let mut plain = Simulation::builder(scenario("")).law(Box::new(HalfLloyd)).build().unwrap();
+    sim.run_until(0.2).unwrap();
+    plain.run_until(0.2).unwrap();
+    // Leaders are unaffected by the followers; the followers' speeds are a tenth.
+    assert_eq!(sim.leader_positions(), plain.leader_positions());
+    let speed = |s: &Simulation| s.follower_velocities().iter().map(|v| v.norm()).sum::<f64>();
+    assert!(speed(&sim) < 0.2 * speed(&plain), "{} vs {}", speed(&sim), speed(&plain));
+}

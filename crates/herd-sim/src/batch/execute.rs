@@ -10,8 +10,9 @@ use super::assemble::merge_batch;
 use super::shard::Shard;
 use super::{BatchError, BatchPlan, BatchReport, BatchRun};
 use crate::output::{ensure_dir, write_atomic};
+use crate::registry::Registries;
 use crate::summary::RunSummary;
-use crate::{RunMode, SimError, run_scenario};
+use crate::{SimError, Simulation};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -93,12 +94,15 @@ impl RunOutcome {
 }
 
 /// How [`run_batch`] runs.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct BatchOptions {
     /// Worker threads; 0 = all cores.
     pub jobs: usize,
     /// Run only this slice, and do not assemble the batch files (see [`merge_batch`]).
     pub shard: Option<Shard>,
+    /// The planners and laws the runs' names resolve to (those the batch was loaded with,
+    /// [`crate::batch::load_batch_with`]).
+    pub registries: Registries,
 }
 
 /// Receives progress from [`run_batch`] (called from worker threads).
@@ -131,7 +135,7 @@ pub fn read_outcome(dir: &Path, id: &str) -> RunOutcome {
 }
 
 /// Runs one run into a cleared folder; a failure is recorded in `failure.json`.
-fn execute(run: &BatchRun, dir: &Path) -> RunOutcome {
+fn execute(run: &BatchRun, dir: &Path, registries: &Registries) -> RunOutcome {
     let failed = |kind: FailureKind, error: String| {
         let f = RunFailure { id: run.id.clone(), kind, error };
         let mut text = serde_json::to_string_pretty(&f).expect("a failure serialises");
@@ -145,7 +149,12 @@ fn execute(run: &BatchRun, dir: &Path) -> RunOutcome {
     {
         return failed(FailureKind::Output, format!("{}: cannot clear the incomplete run folder: {e}", dir.display()));
     }
-    match run_scenario(&run.scenario, dir, RunMode::Full, &mut ()) {
+    let simulation = Simulation::builder(run.scenario.clone()).registries(registries.clone()).output_dir(dir);
+    let report = simulation.build().and_then(|mut sim| {
+        sim.run_to_end()?;
+        sim.finish()
+    });
+    match report {
         Ok(report) => RunOutcome::Done(report.summary),
         Err(e) => failed(FailureKind::of(&e), e.to_string()),
     }
@@ -176,7 +185,7 @@ pub fn run_batch(
         .map_err(|source| BatchError::Pool { jobs: options.jobs, source })?;
     pool.install(|| {
         todo.par_iter().with_max_len(1).for_each(|run| {
-            let outcome = execute(run, &run_dir(out_dir, &run.id));
+            let outcome = execute(run, &run_dir(out_dir, &run.id), &options.registries);
             observer.finished(run, &outcome);
         });
     });

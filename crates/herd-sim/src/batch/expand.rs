@@ -11,7 +11,8 @@
 use super::{BatchError, BatchPlan, BatchRun, SweepKey};
 use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
-use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario};
+use crate::registry::Registries;
+use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with};
 use herd_core::rng::{Stream, seeded_stream};
 use herd_leaders::{LeaderError, LeaderNetwork};
 use serde::Deserialize;
@@ -42,8 +43,15 @@ struct BatchToml {
 }
 
 /// Reads, expands and validates a batch file: every run is parsed and checked (including the
-/// leader integrator's stability limit) before this returns.
+/// leader integrator's stability limit) before this returns. Names (`planner.kind`,
+/// `followers.law`) are the built-ins; see [`load_batch_with`].
 pub fn load_batch(path: &Path) -> Result<BatchPlan, BatchError> {
+    load_batch_with(path, &Registries::default())
+}
+
+/// [`load_batch`] accepting the planner kinds and coverage laws of `registries` (run the
+/// batch with the same registries in [`crate::BatchOptions`]).
+pub fn load_batch_with(path: &Path, registries: &Registries) -> Result<BatchPlan, BatchError> {
     let text = fs::read_to_string(path).map_err(|e| {
         BatchError::Input(ScenarioError::Parse {
             location: Location { path: path.to_owned(), line_col: None },
@@ -51,12 +59,17 @@ pub fn load_batch(path: &Path) -> Result<BatchPlan, BatchError> {
             message: format!("cannot read batch file: {e}"),
         })
     })?;
-    parse_batch(&text, path)
+    parse_batch_with(&text, path, registries)
 }
 
 /// [`load_batch`] on text; `path` names the file in messages and anchors `base`.
 pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
-    let file = BatchFile { path, index: DocIndex::new(text) };
+    parse_batch_with(text, path, &Registries::default())
+}
+
+/// [`load_batch_with`] on text.
+pub fn parse_batch_with(text: &str, path: &Path, registries: &Registries) -> Result<BatchPlan, BatchError> {
+    let file = BatchFile { path, index: DocIndex::new(text), registries };
     let toml: BatchToml = toml::from_str(text).map_err(|e| BatchError::Input(file.index.parse_error(path, &e)))?;
     let name = match &toml.name {
         Some(n) => n.clone(),
@@ -117,6 +130,7 @@ pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
 struct BatchFile<'a> {
     path: &'a Path,
     index: DocIndex,
+    registries: &'a Registries,
 }
 
 /// One override of one run, with where it is written in the batch file.
@@ -234,7 +248,7 @@ impl BatchFile<'_> {
         let base_path = self.path.parent().unwrap_or(Path::new("")).join(&toml.base);
         let base_text = fs::read_to_string(&base_path)
             .map_err(|e| self.err(&base, "base", format!("cannot read base scenario {}: {e}", base_path.display())))?;
-        let scenario = parse_scenario(&base_text, &base_path)
+        let scenario = parse_scenario_with(&base_text, &base_path, self.registries)
             .map_err(|e| self.err(&base, "base", format!("base scenario is invalid: {e}")))?;
         let mut table: toml::Table =
             toml::from_str(&scenario.resolved_toml()).expect("a resolved scenario parses as TOML");
@@ -341,7 +355,7 @@ impl BatchFile<'_> {
             }
         };
         let text = toml::to_string(&table).expect("a TOML table serialises");
-        let mut scenario = parse_scenario(&text, self.path).map_err(|e| match &e {
+        let mut scenario = parse_scenario_with(&text, self.path, self.registries).map_err(|e| match &e {
             ScenarioError::Parse { key, message, .. } => blame(key.as_deref().unwrap_or(""), message),
             ScenarioError::Invalid { key, message, .. } => blame(key, message),
             ScenarioError::Read { .. } => BatchError::Input(e),

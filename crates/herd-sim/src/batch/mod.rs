@@ -29,7 +29,7 @@ pub mod shard;
 
 pub use assemble::{merge_batch, value_label};
 pub use execute::{BatchObserver, BatchOptions, FailureKind, RunFailure, RunOutcome, read_outcome, run_batch, run_dir};
-pub use expand::{load_batch, parse_batch};
+pub use expand::{load_batch, load_batch_with, parse_batch, parse_batch_with};
 pub use shard::{Shard, ShardParseError};
 
 use crate::keypath::KeyPath;
