@@ -15,6 +15,29 @@
 //!   layer 2 exposes to layer 3), and the ladder labelling both of them use ([`domain`]);
 //! - seeded random streams ([`rng`]) so that the same scenario and seed reproduce bit for bit.
 //!
+//! ```
+//! use herd_core::{ObstacleConfig, ReferencePath, ReferenceTrajectory, ShapeKind, Vec2, WorldConfig};
+//!
+//! // A 20 m × 10 m world with one disk, as the `[world]` table of a scenario gives it.
+//! let disk = ObstacleConfig {
+//!     shape: ShapeKind::Circle,
+//!     center: Some([10.0, 1.0]),
+//!     radius: Some(1.0),
+//!     half_extents: None,
+//!     rotation_deg: None,
+//!     points: None,
+//! };
+//! let world = WorldConfig { bounds: [[0.0, -5.0], [20.0, 5.0]], obstacles: vec![disk] }.build()?;
+//! assert_eq!(world.distance(Vec2::new(10.0, -1.5)), 1.5);
+//!
+//! // A reference Γ(t) through three points at 1 m/s with 2 s ramps.
+//! let points = [Vec2::new(1.0, 0.0), Vec2::new(10.0, -1.5), Vec2::new(19.0, 0.0)];
+//! let gamma = ReferenceTrajectory::new(ReferencePath::through(&points)?, 1.0, 2.0);
+//! let end = gamma.sample(gamma.duration_s());
+//! assert!((end.position - points[2]).norm() < 1e-9 && end.velocity.norm() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Boundaries
 //! `herd-core` depends on no other crate of the workspace and must never do so. It holds no
 //! control law, no planner, no integrator and no rendering: those belong to `herd-planner`,
@@ -30,12 +53,17 @@ pub mod reference;
 pub mod rng;
 pub mod world;
 
+#[cfg(test)]
+mod test_util;
+
 pub use config::{GoalConfig, ObstacleConfig, ShapeKind, StartConfig, WorldConfig};
 pub use domain::{DomainView, LeaderDomain, Mesh, ladder_meshes, ladder_rest_positions, mesh_count};
 pub use error::InvalidKey;
 pub use geom::{Aabb2, Pose2, Vec2};
-pub use planner::{PathPlanner, PlanError, PlanningProblem};
+pub use planner::{
+    Blocked, GridError, PathEnd, PathPlanner, PlanError, PlanningProblem, SmoothingError, SmoothingStop, Unreachable,
+};
 pub use reference::{
     CubicSpline, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError, TrapezoidalTimeLaw,
 };
-pub use world::{Obstacle, ObstacleContact, ObstacleShape, World, WorldError};
+pub use world::{Obstacle, ObstacleContact, ObstacleShape, PolygonDefect, World, WorldError};

@@ -479,9 +479,7 @@ mod tests {
     use approx::assert_relative_eq;
     use proptest::prelude::*;
 
-    fn v(x: f64, y: f64) -> Vec2 {
-        Vec2::new(x, y)
-    }
+    use crate::test_util::v;
 
     fn wiggly() -> Vec<Vec2> {
         vec![v(0.0, 0.0), v(3.0, 1.0), v(6.0, -1.0), v(9.0, 0.5), v(12.0, 0.0), v(14.0, 2.0)]

@@ -46,11 +46,42 @@ pub enum WorldError {
     #[error("polygon is {reason}")]
     BadPolygon {
         /// why it was rejected
-        reason: String,
+        reason: PolygonDefect,
     },
     /// A non-finite coordinate.
     #[error("coordinates must be finite numbers")]
     NonFinite,
+}
+
+/// Why a polygon cannot be an obstacle (the `reason` of [`WorldError::BadPolygon`]).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PolygonDefect {
+    /// Fewer than 3 points.
+    #[error("given by {points} points; at least 3 are needed")]
+    TooFewPoints {
+        /// How many points were given.
+        points: usize,
+    },
+    /// (Nearly) zero signed area.
+    #[error("degenerate (area {area_m2:.3e})")]
+    ZeroArea {
+        /// The signed area, m².
+        area_m2: f64,
+    },
+    /// Rejected as degenerate by the geometry library.
+    #[error("degenerate")]
+    Degenerate,
+    /// A corner that does not turn strictly left (after orienting counter-clockwise).
+    #[error("not strictly convex at point {index} ({x}, {y})")]
+    NotStrictlyConvex {
+        /// Index of the corner, 0-based, in counter-clockwise order.
+        index: usize,
+        /// x of the corner, metres.
+        x: f64,
+        /// y of the corner, metres.
+        y: f64,
+    },
 }
 
 /// The geometric description of one obstacle, world frame, metres and radians.
@@ -168,7 +199,7 @@ impl Obstacle {
                 let points = convex_ccw(points)?;
                 let centroid = points.iter().sum::<Vec2>() / points.len() as f64;
                 let poly = ConvexPolygon::from_convex_polyline_unmodified(points.iter().map(|p| to_glam(*p)).collect())
-                    .ok_or_else(|| WorldError::BadPolygon { reason: "degenerate".into() })?;
+                    .ok_or(WorldError::BadPolygon { reason: PolygonDefect::Degenerate })?;
                 Ok(Self {
                     parry: ParryShape::Polygon(poly),
                     pose: Pose::new(GVec::new(0.0, 0.0), 0.0),
@@ -333,14 +364,12 @@ fn aabb_of(points: &[Vec2]) -> Aabb2 {
 /// Checks a polygon is convex and non-degenerate; returns it counter-clockwise.
 fn convex_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
     if points.len() < 3 {
-        return Err(WorldError::BadPolygon {
-            reason: format!("given by {} points; at least 3 are needed", points.len()),
-        });
+        return Err(WorldError::BadPolygon { reason: PolygonDefect::TooFewPoints { points: points.len() } });
     }
     let area = signed_area(&points);
     let scale = aabb_of(&points).extents().norm_squared().max(f64::MIN_POSITIVE);
     if area.abs() <= 1e-9 * scale {
-        return Err(WorldError::BadPolygon { reason: format!("degenerate (area {area:.3e})") });
+        return Err(WorldError::BadPolygon { reason: PolygonDefect::ZeroArea { area_m2: area } });
     }
     if area < 0.0 {
         points.reverse();
@@ -353,7 +382,7 @@ fn convex_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
         let turn = cross(b - a, c - b);
         if turn <= 1e-12 * scale {
             return Err(WorldError::BadPolygon {
-                reason: format!("not strictly convex at point {} ({}, {})", i, b.x, b.y),
+                reason: PolygonDefect::NotStrictlyConvex { index: i, x: b.x, y: b.y },
             });
         }
     }
@@ -466,9 +495,7 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    fn v(x: f64, y: f64) -> Vec2 {
-        Vec2::new(x, y)
-    }
+    use crate::test_util::v;
 
     fn world() -> World {
         World::new(
@@ -519,6 +546,9 @@ mod tests {
             Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(2.0, 0.0), v(0.5, 0.5), v(0.0, 2.0)] })
                 .unwrap_err();
         assert!(err.to_string().contains("not strictly convex"), "{err}");
+        assert!(matches!(err, WorldError::BadPolygon { reason: PolygonDefect::NotStrictlyConvex { index: 2, .. } }));
+        let err = Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 0.0)] }).unwrap_err();
+        assert_eq!(err.to_string(), "polygon is given by 2 points; at least 3 are needed");
         assert!(Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)] }).is_err());
     }
 

@@ -3,7 +3,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use herd_core::rng::{Stream, seeded_stream};
-use herd_core::{GoalConfig, PathPlanner, PlanningProblem, StartConfig, Vec2, World, WorldConfig};
+use herd_core::{PathPlanner, PlanningProblem, Vec2};
+use herd_planner::test_util::{PaperCase, paper};
 use herd_planner::{Cell, OccupancyGrid, PlannerConfig, PotentialFieldPlanner, astar, dijkstra, plan_reference};
 use rand::Rng;
 use std::hint::black_box;
@@ -18,22 +19,6 @@ fn random_grid() -> OccupancyGrid {
     OccupancyGrid::from_mask(Vec2::zeros(), 0.05, n, n, blocked).expect("valid mask")
 }
 
-#[derive(serde::Deserialize)]
-struct PaperScenario {
-    world: WorldConfig,
-    start: StartConfig,
-    goal: GoalConfig,
-    planner: PlannerConfig,
-}
-
-fn paper() -> (PlannerConfig, World, Vec2, Vec2) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml");
-    let text = std::fs::read_to_string(path).expect("scenarios/paper.toml is readable");
-    let s: PaperScenario = toml::from_str(&text).expect("paper.toml parses");
-    let world = s.world.build().expect("paper world is valid");
-    (s.planner, world, s.start.pose().expect("valid start").position, s.goal.point().expect("valid goal"))
-}
-
 fn grid_search(c: &mut Criterion) {
     let grid = random_grid();
     let (s, t) = (Cell::new(0, 0), Cell::new(999, 999));
@@ -46,7 +31,7 @@ fn grid_search(c: &mut Criterion) {
 }
 
 fn paper_scenario(c: &mut Criterion) {
-    let (cfg, world, start, goal) = paper();
+    let PaperCase { cfg, world, start, goal } = paper();
     let planner = PotentialFieldPlanner::from_config(&cfg).expect("valid config");
     let problem = PlanningProblem { world: &world, start, goal, clearance_m: cfg.clearance_m };
     let mut group = c.benchmark_group("paper");

@@ -3,6 +3,7 @@
 //! Parsed once by serde (`deny_unknown_fields`, so a misspelt key is an error at its line),
 //! then checked by [`PlannerConfig::validate`], whose key paths are relative to `[planner]`.
 
+use crate::registry::PlannerRegistry;
 use herd_core::InvalidKey;
 use herd_core::error::{require_non_negative, require_positive};
 use serde::{Deserialize, Serialize};
@@ -13,8 +14,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
-    /// Registered planner name: `potential-field | dijkstra | a-star` (see
-    /// [`crate::planner_kinds`]). Default `"potential-field"`, the planner of the paper's
+    /// Registered planner name: `potential-field | dijkstra | a-star` for the built-in
+    /// planners, or a kind added to a [`PlannerRegistry`]. Default `"potential-field"`, the planner of the paper's
     /// simulation.
     pub kind: String,
     /// Grid cell size, metres. Default 0.05.
@@ -98,16 +99,16 @@ impl PotentialFieldConfig {
 }
 
 impl PlannerConfig {
-    /// Checks every value. Key paths are relative to `[planner]` (prefix them with
+    /// Checks every value, `kind` against the built-in planners
+    /// ([`PlannerRegistry::builtin`]). Key paths are relative to `[planner]` (prefix them with
     /// [`InvalidKey::within`]); messages name the offending value.
     pub fn validate(&self) -> Result<(), InvalidKey> {
-        let kinds = crate::planner_kinds();
-        if !kinds.contains(&self.kind.as_str()) {
-            return Err(InvalidKey::new(
-                "kind",
-                format!("unknown planner kind {:?}; registered kinds: {}", self.kind, kinds.join(", ")),
-            ));
-        }
+        self.validate_with(&PlannerRegistry::builtin())
+    }
+
+    /// Checks every value, `kind` against the planners of `registry`.
+    pub fn validate_with(&self, registry: &PlannerRegistry) -> Result<(), InvalidKey> {
+        registry.check_kind(&self.kind)?;
         self.validate_parameters()
     }
 
@@ -125,6 +126,7 @@ impl PlannerConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use herd_core::PlanError;
 
     #[test]
     fn defaults_fill_missing_keys() {
@@ -152,9 +154,11 @@ mod tests {
         let err = cfg.validate().unwrap_err();
         assert_eq!(err.key, "kind");
         assert!(err.message.contains("\"rrt\""), "{err}");
-        for kind in ["potential-field", "dijkstra", "a-star"] {
-            assert!(err.message.contains(kind), "{err}");
-        }
+        assert_eq!(err.message, "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star");
+        let mut registry = PlannerRegistry::builtin();
+        registry.register("rrt", |_| Err(PlanError::Grid(herd_core::GridError::BadResolution { resolution_m: 0.0 })));
+        assert!(cfg.validate_with(&registry).is_ok());
+        assert!(cfg.validate_with(&PlannerRegistry::empty()).unwrap_err().message.ends_with("registered kinds: "));
     }
 
     #[test]

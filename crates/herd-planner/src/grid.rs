@@ -11,7 +11,7 @@
 //! So when both ends keep `D` from every obstacle, the whole segment keeps
 //! `clearance + margin`: every grid path is collision-free without testing its segments.
 
-use herd_core::{PlanError, Vec2, World};
+use herd_core::{Blocked, GridError, PathEnd, PlanError, Unreachable, Vec2, World};
 
 /// The largest grid a planner will allocate (cells); a larger one is a [`PlanError::Grid`].
 pub const MAX_GRID_CELLS: usize = 50_000_000;
@@ -52,17 +52,21 @@ pub fn inflation_radius(clearance_m: f64, margin_m: f64, resolution_m: f64) -> f
 
 fn grid_size(extent: Vec2, resolution_m: f64) -> Result<(usize, usize), PlanError> {
     if !(resolution_m.is_finite() && resolution_m > 0.0) {
-        return Err(PlanError::Grid(format!("resolution_m must be finite and > 0, got {resolution_m}")));
+        return Err(PlanError::Grid(GridError::BadResolution { resolution_m }));
     }
     let nx = (extent.x / resolution_m - 1e-9).ceil().max(1.0);
     let ny = (extent.y / resolution_m - 1e-9).ceil().max(1.0);
     let cells = nx * ny;
     if !(cells.is_finite() && cells <= MAX_GRID_CELLS as f64) {
-        return Err(PlanError::Grid(format!(
-            "a {nx}×{ny} grid ({cells:.0} cells) for a {} m × {} m world at resolution_m = {resolution_m} \
-             exceeds the limit of {MAX_GRID_CELLS} cells; use a coarser resolution",
-            extent.x, extent.y
-        )));
+        return Err(PlanError::Grid(GridError::TooLarge {
+            nx,
+            ny,
+            cells,
+            extent_x_m: extent.x,
+            extent_y_m: extent.y,
+            resolution_m,
+            max_cells: MAX_GRID_CELLS,
+        }));
     }
     Ok((nx as usize, ny as usize))
 }
@@ -75,9 +79,7 @@ impl OccupancyGrid {
     /// tested against that obstacle, with its exact distance.
     pub fn rasterize(world: &World, clearance_m: f64, margin_m: f64, resolution_m: f64) -> Result<Self, PlanError> {
         if !(clearance_m.is_finite() && clearance_m >= 0.0 && margin_m.is_finite() && margin_m >= 0.0) {
-            return Err(PlanError::Grid(format!(
-                "clearance_m and margin_m must be finite and >= 0, got {clearance_m} and {margin_m}"
-            )));
+            return Err(PlanError::Grid(GridError::BadInflation { clearance_m, margin_m }));
         }
         let bounds = world.bounds();
         let (nx, ny) = grid_size(bounds.extents(), resolution_m)?;
@@ -118,14 +120,16 @@ impl OccupancyGrid {
         blocked: Vec<bool>,
     ) -> Result<Self, PlanError> {
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
-            return Err(PlanError::Grid(format!("resolution_m must be finite and > 0, got {resolution_m}")));
+            return Err(PlanError::Grid(GridError::BadResolution { resolution_m }));
         }
         if nx == 0 || ny == 0 || nx.checked_mul(ny) != Some(blocked.len()) || blocked.len() > MAX_GRID_CELLS {
-            return Err(PlanError::Grid(format!(
-                "a {nx}×{ny} grid needs {} mask entries (at most {MAX_GRID_CELLS}), got {}",
-                nx.saturating_mul(ny),
-                blocked.len()
-            )));
+            return Err(PlanError::Grid(GridError::MaskSize {
+                nx,
+                ny,
+                needed: nx.saturating_mul(ny),
+                entries: blocked.len(),
+                max_cells: MAX_GRID_CELLS,
+            }));
         }
         Ok(Self { origin, resolution_m, nx, ny, inflation_m: 0.0, blocked })
     }
@@ -230,49 +234,22 @@ impl OccupancyGrid {
     }
 }
 
-/// Which end of the path a check is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum End {
-    Start,
-    Goal,
-}
-
-impl End {
-    fn blocked(self, p: Vec2, reason: String) -> PlanError {
-        match self {
-            End::Start => PlanError::StartBlocked { x: p.x, y: p.y, reason },
-            End::Goal => PlanError::GoalBlocked { x: p.x, y: p.y, reason },
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            End::Start => "start",
-            End::Goal => "goal",
-        }
-    }
-}
-
 /// Fails unless `p` is finite, inside the bounds and at least `clearance_m` from every obstacle.
-pub(crate) fn check_endpoint(world: &World, p: Vec2, clearance_m: f64, end: End) -> Result<(), PlanError> {
+pub(crate) fn check_endpoint(world: &World, p: Vec2, clearance_m: f64, end: PathEnd) -> Result<(), PlanError> {
+    let blocked = |reason| Err(PlanError::blocked(end, p, reason));
     if !(p.x.is_finite() && p.y.is_finite()) {
-        return Err(end.blocked(p, "not a finite point".into()));
+        return blocked(Blocked::NonFinite);
     }
-    let b = world.bounds();
-    if !b.contains(p) {
-        return Err(
-            end.blocked(p, format!("outside the bounds [{}, {}] × [{}, {}]", b.min.x, b.max.x, b.min.y, b.max.y))
-        );
+    let bounds = world.bounds();
+    if !bounds.contains(p) {
+        return blocked(Blocked::OutsideBounds { bounds });
     }
     if let Some(c) = world.nearest(p) {
         if c.inside {
-            return Err(end.blocked(p, format!("inside obstacle {}", c.obstacle)));
+            return blocked(Blocked::InsideObstacle { obstacle: c.obstacle });
         }
         if c.distance < clearance_m {
-            return Err(end.blocked(
-                p,
-                format!("{:.3} m from obstacle {}, closer than clearance_m = {clearance_m}", c.distance, c.obstacle),
-            ));
+            return blocked(Blocked::TooClose { obstacle: c.obstacle, distance_m: c.distance, clearance_m });
         }
     }
     Ok(())
@@ -280,15 +257,11 @@ pub(crate) fn check_endpoint(world: &World, p: Vec2, clearance_m: f64, end: End)
 
 /// Checks both ends and that they differ.
 pub(crate) fn check_endpoints(world: &World, start: Vec2, goal: Vec2, clearance_m: f64) -> Result<(), PlanError> {
-    check_endpoint(world, start, clearance_m, End::Start)?;
-    check_endpoint(world, goal, clearance_m, End::Goal)?;
-    let gap = (goal - start).norm();
-    if gap <= 1e-9 {
-        return Err(PlanError::GoalBlocked {
-            x: goal.x,
-            y: goal.y,
-            reason: format!("coincides with the start ({gap:.1e} m apart); a reference path needs a positive length"),
-        });
+    check_endpoint(world, start, clearance_m, PathEnd::Start)?;
+    check_endpoint(world, goal, clearance_m, PathEnd::Goal)?;
+    let gap_m = (goal - start).norm();
+    if gap_m <= 1e-9 {
+        return Err(PlanError::blocked(PathEnd::Goal, goal, Blocked::CoincidesWithStart { gap_m }));
     }
     Ok(())
 }
@@ -331,21 +304,19 @@ pub(crate) fn connect_ends(
     goal: Vec2,
     clearance_m: f64,
 ) -> Result<(Cell, Cell), PlanError> {
-    let one = |p: Vec2, end: End| {
-        connect(grid, world, p, clearance_m).ok_or_else(|| PlanError::Unreachable {
+    let one = |p: Vec2, end: PathEnd| {
+        connect(grid, world, p, clearance_m).ok_or(PlanError::Unreachable {
             clearance_m,
-            detail: format!(
-                "no free grid cell near the {} ({}, {}) is visible from it (the grid keeps {:.4} m from \
-                 obstacles at resolution_m = {}); the free space around it is too narrow for the clearance",
-                end.name(),
-                p.x,
-                p.y,
-                grid.inflation_m(),
-                grid.resolution_m()
-            ),
+            cause: Unreachable::NoCellNearEnd {
+                end,
+                x: p.x,
+                y: p.y,
+                inflation_m: grid.inflation_m(),
+                resolution_m: grid.resolution_m(),
+            },
         })
     };
-    Ok((one(start, End::Start)?, one(goal, End::Goal)?))
+    Ok((one(start, PathEnd::Start)?, one(goal, PathEnd::Goal)?))
 }
 
 /// The `Unreachable` error after a failed search, telling a wall from a too-narrow gap by
@@ -364,31 +335,25 @@ pub(crate) fn unreachable(
             .ok()
             .is_some_and(|(s, t)| crate::search::shortest_path(&g, s, t, crate::search::Heuristic::Octile).is_some())
     });
-    let detail = if open_without_clearance {
-        format!(
-            "world too narrow for the clearance: a path exists without clearance, but every route passes a \
-             gap narrower than 2·(clearance_m + margin_m) = {needed} m (plus up to one cell of {r} m)"
-        )
+    let cause = if open_without_clearance {
+        Unreachable::TooNarrow { needed_m: needed, resolution_m: r }
     } else {
-        "obstacles wall the goal off from the start (no path even without clearance)".to_owned()
+        Unreachable::WalledOff
     };
-    PlanError::Unreachable { clearance_m, detail }
+    PlanError::Unreachable { clearance_m, cause }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_util::{circle, v};
     use herd_core::{Aabb2, Obstacle, ObstacleShape};
-
-    fn v(x: f64, y: f64) -> Vec2 {
-        Vec2::new(x, y)
-    }
 
     fn world() -> World {
         World::new(
             Aabb2::new(v(0.0, 0.0), v(10.0, 5.0)),
             vec![
-                Obstacle::new(ObstacleShape::Circle { center: v(3.0, 2.5), radius: 1.0 }).unwrap(),
+                circle(3.0, 2.5, 1.0),
                 Obstacle::new(ObstacleShape::Rectangle {
                     center: v(7.0, 2.0),
                     half_extents: v(1.0, 0.4),
@@ -451,8 +416,8 @@ mod tests {
     fn absurd_grid_is_an_error_naming_its_size() {
         let w = World::new(Aabb2::new(v(0.0, 0.0), v(1000.0, 1000.0)), vec![]).unwrap();
         let err = OccupancyGrid::rasterize(&w, 0.5, 0.0, 0.01).unwrap_err();
-        let PlanError::Grid(msg) = err else { panic!("{err:?}") };
-        assert!(msg.contains("100000×100000"), "{msg}");
+        assert!(matches!(err, PlanError::Grid(GridError::TooLarge { .. })), "{err:?}");
+        assert!(err.to_string().contains("100000×100000"), "{err}");
         assert!(OccupancyGrid::rasterize(&w, 0.5, 0.0, f64::NAN).is_err());
         assert!(OccupancyGrid::from_mask(v(0.0, 0.0), 1.0, 3, 3, vec![false; 8]).is_err());
     }
@@ -460,16 +425,17 @@ mod tests {
     #[test]
     fn endpoint_checks_give_reasons() {
         let w = world();
-        let e = check_endpoint(&w, v(-1.0, 1.0), 0.5, End::Start).unwrap_err();
-        assert!(matches!(&e, PlanError::StartBlocked { reason, .. } if reason.contains("outside the bounds")), "{e}");
-        let e = check_endpoint(&w, v(3.0, 2.5), 0.5, End::Goal).unwrap_err();
-        assert!(matches!(&e, PlanError::GoalBlocked { reason, .. } if reason.contains("inside obstacle 0")), "{e}");
-        let e = check_endpoint(&w, v(4.3, 2.5), 0.5, End::Goal).unwrap_err();
-        assert!(
-            matches!(&e, PlanError::GoalBlocked { reason, .. } if reason.contains("closer than clearance_m")),
-            "{e}"
+        let e = check_endpoint(&w, v(-1.0, 1.0), 0.5, PathEnd::Start).unwrap_err();
+        assert!(matches!(e, PlanError::StartBlocked { reason: Blocked::OutsideBounds { .. }, .. }), "{e}");
+        assert!(e.to_string().contains("outside the bounds [0, 10] × [0, 5]"), "{e}");
+        let e = check_endpoint(&w, v(3.0, 2.5), 0.5, PathEnd::Goal).unwrap_err();
+        assert_eq!(e.to_string(), "goal (3, 2.5) is not free: inside obstacle 0");
+        let e = check_endpoint(&w, v(4.3, 2.5), 0.5, PathEnd::Goal).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "goal (4.3, 2.5) is not free: 0.300 m from obstacle 0, closer than clearance_m = 0.5"
         );
-        assert!(check_endpoint(&w, v(4.6, 2.5), 0.5, End::Goal).is_ok());
+        assert!(check_endpoint(&w, v(4.6, 2.5), 0.5, PathEnd::Goal).is_ok());
         assert!(check_endpoints(&w, v(1.0, 1.0), v(1.0, 1.0), 0.5).is_err());
     }
 }

@@ -5,13 +5,36 @@
 //! - the `[planner]` scenario table, [`PlannerConfig`] ([`config`]);
 //! - the [`OccupancyGrid`], rasterised from the world's exact obstacle geometry with the
 //!   clearance as inflation ([`grid`]);
-//! - three [`PathPlanner`]s, chosen by `planner.kind` through a registry
-//!   ([`planner_from_config`]): `potential-field` (the paper's, [`potential`]), `dijkstra`
-//!   and `a-star` ([`search`]);
+//! - three [`PathPlanner`]s, chosen by `planner.kind` through a [`PlannerRegistry`]:
+//!   `potential-field` (the paper's, [`potential`]), and `dijkstra` and `a-star`, one
+//!   [`GridSearchPlanner`] with two [`Heuristic`]s ([`search`]);
 //! - the post-processing every planner shares: line-of-sight shortcut, C² spline fit, exact
 //!   clearance check and relaxation ([`smooth`]);
 //! - [`plan_reference`], which runs all of it and attaches the trapezoidal time law
-//!   (MATH.md §2.3), giving a [`ReferenceTrajectory`].
+//!   (MATH.md §2.3), giving a [`ReferenceTrajectory`]; [`plan_reference_in`] does the same
+//!   with a caller's registry, [`plan_reference_with`] with a caller's planner object.
+//!
+//! ```
+//! use herd_core::{Vec2, WorldConfig};
+//! use herd_planner::{PlannerConfig, plan_reference};
+//!
+//! let world: WorldConfig = toml::from_str(
+//!     r#"
+//!     bounds = [[0.0, -3.0], [12.0, 3.0]]
+//!     [[obstacles]]
+//!     shape = "circle"
+//!     center = [6.0, 0.2]
+//!     radius = 1.0
+//!     "#,
+//! )?;
+//! let world = world.build()?;
+//! let cfg = PlannerConfig { kind: "a-star".into(), resolution_m: 0.1, ..PlannerConfig::default() };
+//! let planned = plan_reference(&cfg, &world, Vec2::new(1.0, 0.0), Vec2::new(11.0, 0.0))?;
+//! let length_m = planned.trajectory.path().length();
+//! println!("{length_m:.2} m, {} m from the nearest obstacle", planned.min_clearance_m);
+//! assert!(length_m > 10.0 && planned.min_clearance_m >= cfg.clearance_m);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! ## Boundaries
 //! `herd-planner` depends on `herd-core` only. It must never depend on `herd-leaders`,
@@ -19,8 +42,11 @@
 //! time stepping, and its output is plain data (a polyline, waypoints, a trajectory).
 //!
 //! ## Adding a planner
-//! Write one `impl PathPlanner` with a `from_config(&PlannerConfig)` constructor and add ONE
-//! line to [`PLANNERS`] in `src/registry.rs`.
+//! Write one `impl PathPlanner` with a `from_config(&PlannerConfig)` constructor. A planner of
+//! this crate gets one [`PlannerRegistry::register`] line in [`PlannerRegistry::builtin`]
+//! (`src/registry.rs`); a planner of another crate is registered by its user on their own
+//! registry (see [`registry`] for an example) and planned with [`plan_reference_in`]. Either
+//! way it goes through the same smoothing and time law.
 #![warn(missing_docs)]
 
 pub mod config;
@@ -29,15 +55,17 @@ pub mod potential;
 pub mod registry;
 pub mod search;
 pub mod smooth;
+#[cfg(any(test, feature = "test-util"))]
+pub mod test_util;
 
 pub use config::{PlannerConfig, PotentialFieldConfig};
 pub use grid::{Cell, MAX_GRID_CELLS, OccupancyGrid, inflation_radius};
 pub use potential::{PotentialFieldPlanner, PotentialFieldRun};
-pub use registry::{PLANNERS, PlannerConstructor, planner_from_config, planner_kinds};
-pub use search::{AStarPlanner, DijkstraPlanner, GridPath, Heuristic, astar, dijkstra, shortest_path};
+pub use registry::{PlannerConstructor, PlannerRegistry, planner_from_config};
+pub use search::{GridPath, GridSearchPlanner, Heuristic, astar, dijkstra, shortest_path};
 pub use smooth::{CurveCheck, SmoothedPath, check_spacing_m, curve_clearance, smooth};
 
-use herd_core::{InvalidKey, PlanError, PlanningProblem, ReferenceTrajectory, Vec2, World};
+use herd_core::{InvalidKey, PathPlanner, PlanError, PlanningProblem, ReferenceTrajectory, Vec2, World};
 
 /// An invalid `[planner]` table: [`PlanError::Config`] with the key path relative to
 /// `[planner]` (the scenario loader adds the section name, file and line).
@@ -58,16 +86,39 @@ pub struct PlannedReference {
     pub min_clearance_m: f64,
 }
 
-/// Plans the reference: the planner named by `cfg.kind`, then [`smooth`], then the time law
-/// with `speed_mps` and `ramp_time_s`. The path starts exactly at `start` and ends exactly at
-/// `goal`, and keeps `cfg.clearance_m` from every obstacle.
+/// Plans the reference with the built-in planner named by `cfg.kind` (see
+/// [`plan_reference_with`] for what follows the planner).
 pub fn plan_reference(
     cfg: &PlannerConfig,
     world: &World,
     start: Vec2,
     goal: Vec2,
 ) -> Result<PlannedReference, PlanError> {
-    let planner = planner_from_config(cfg)?;
+    plan_reference_in(&PlannerRegistry::builtin(), cfg, world, start, goal)
+}
+
+/// Plans the reference with the planner that `registry` registers under `cfg.kind`.
+pub fn plan_reference_in(
+    registry: &PlannerRegistry,
+    cfg: &PlannerConfig,
+    world: &World,
+    start: Vec2,
+    goal: Vec2,
+) -> Result<PlannedReference, PlanError> {
+    let planner = registry.build(cfg)?;
+    plan_reference_with(planner.as_ref(), cfg, world, start, goal)
+}
+
+/// Plans the reference with `planner` (whatever `cfg.kind` says), then [`smooth`], then the
+/// time law with `speed_mps` and `ramp_time_s`. The path starts exactly at `start` and ends
+/// exactly at `goal`, and keeps `cfg.clearance_m` from every obstacle.
+pub fn plan_reference_with(
+    planner: &dyn PathPlanner,
+    cfg: &PlannerConfig,
+    world: &World,
+    start: Vec2,
+    goal: Vec2,
+) -> Result<PlannedReference, PlanError> {
     let problem = PlanningProblem { world, start, goal, clearance_m: cfg.clearance_m };
     let grid_path = planner.plan(&problem)?;
     let smoothed = smooth(cfg, world, &grid_path)?;

@@ -211,7 +211,7 @@ impl PotentialFieldPlanner {
 }
 
 impl PathPlanner for PotentialFieldPlanner {
-    fn kind(&self) -> &'static str {
+    fn kind(&self) -> &str {
         Self::KIND
     }
 
@@ -223,16 +223,8 @@ impl PathPlanner for PotentialFieldPlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use herd_core::{Aabb2, Obstacle, ObstacleShape};
-
-    fn v(x: f64, y: f64) -> Vec2 {
-        Vec2::new(x, y)
-    }
-
-    fn rect(cx: f64, cy: f64, hx: f64, hy: f64) -> Obstacle {
-        Obstacle::new(ObstacleShape::Rectangle { center: v(cx, cy), half_extents: v(hx, hy), rotation_rad: 0.0 })
-            .unwrap()
-    }
+    use crate::test_util::{rect, v};
+    use herd_core::{Aabb2, Unreachable};
 
     /// A U open towards the start, with the goal straight behind its closed end.
     fn u_trap() -> World {
@@ -306,7 +298,7 @@ mod tests {
         let world = World::new(Aabb2::new(v(-4.0, -6.0), v(16.0, 6.0)), obstacles).unwrap();
         let planner = PotentialFieldPlanner::from_config(&cfg(1_000_000)).unwrap();
         let err = planner.plan(&problem(&world, v(5.0, 0.0), v(10.0, 0.0))).unwrap_err();
-        assert!(matches!(&err, PlanError::Unreachable { detail, .. } if detail.contains("wall")), "{err:?}");
+        assert!(matches!(err, PlanError::Unreachable { cause: Unreachable::WalledOff, .. }), "{err:?}");
     }
 
     #[test]

@@ -1,4 +1,6 @@
-//! Dijkstra and A* on the 8-connected occupancy grid.
+//! Dijkstra and A* on the 8-connected occupancy grid: one search ([`shortest_path`]) and one
+//! planner type ([`GridSearchPlanner`]), registered as `dijkstra` ([`Heuristic::Zero`]) and
+//! `a-star` ([`Heuristic::Octile`]).
 //!
 //! Step costs are integers: an orthogonal step costs [`ORTHOGONAL_STEP`] units and a
 //! diagonal one [`DIAGONAL_STEP`] = round(√2·10⁶) units, one unit being `resolution/10⁶`
@@ -13,7 +15,7 @@
 
 use crate::config::PlannerConfig;
 use crate::grid::{self, Cell, OccupancyGrid};
-use herd_core::{PathPlanner, PlanError, PlanningProblem, Vec2};
+use herd_core::{GridError, PathPlanner, PlanError, PlanningProblem, Vec2};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -29,6 +31,16 @@ pub enum Heuristic {
     Zero,
     /// Octile distance: A*.
     Octile,
+}
+
+impl Heuristic {
+    /// The `planner.kind` of the grid search with this heuristic: `dijkstra` or `a-star`.
+    pub fn kind(self) -> &'static str {
+        match self {
+            Heuristic::Zero => GridSearchPlanner::DIJKSTRA,
+            Heuristic::Octile => GridSearchPlanner::A_STAR,
+        }
+    }
 }
 
 /// The exact cost between two cells on an empty 8-connected grid, in step units.
@@ -137,7 +149,7 @@ impl GridParams {
     pub(crate) fn prepare(&self, problem: &PlanningProblem<'_>) -> Result<(OccupancyGrid, Cell, Cell), PlanError> {
         let c = problem.clearance_m;
         if !(c.is_finite() && c >= 0.0) {
-            return Err(PlanError::Grid(format!("clearance_m must be finite and >= 0, got {c}")));
+            return Err(PlanError::Grid(GridError::BadInflation { clearance_m: c, margin_m: self.margin_m }));
         }
         grid::check_endpoints(problem.world, problem.start, problem.goal, c)?;
         let grid = OccupancyGrid::rasterize(problem.world, c, self.margin_m, self.resolution_m)?;
@@ -172,61 +184,41 @@ pub(crate) fn polyline(start: Vec2, grid: &OccupancyGrid, cells: &[Cell], goal: 
     out
 }
 
-fn plan_with(params: &GridParams, problem: &PlanningProblem<'_>, heuristic: Heuristic) -> Result<Vec<Vec2>, PlanError> {
-    let (grid, s, t) = params.prepare(problem)?;
-    let path = shortest_path(&grid, s, t, heuristic).ok_or_else(|| params.unreachable(problem))?;
-    Ok(polyline(problem.start, &grid, &path.cells, problem.goal))
-}
-
-/// `kind = "dijkstra"`: the shortest 8-connected grid path.
+/// `kind = "dijkstra"` and `kind = "a-star"`: the shortest 8-connected grid path, found by
+/// [`shortest_path`] with the planner's [`Heuristic`]. Both heuristics give paths of the same
+/// cost; the octile one expands fewer cells.
 #[derive(Clone, Debug, PartialEq)]
-pub struct DijkstraPlanner {
+pub struct GridSearchPlanner {
     params: GridParams,
+    heuristic: Heuristic,
 }
 
-impl DijkstraPlanner {
-    /// The registered name.
-    pub const KIND: &'static str = "dijkstra";
+impl GridSearchPlanner {
+    /// The registered name of the search without heuristic.
+    pub const DIJKSTRA: &'static str = "dijkstra";
+    /// The registered name of the search with the octile heuristic.
+    pub const A_STAR: &'static str = "a-star";
 
-    /// Built from `[planner]` (`resolution_m`, `margin_m`).
-    pub fn from_config(cfg: &PlannerConfig) -> Result<Self, PlanError> {
-        Ok(Self { params: GridParams::from_config(cfg)? })
+    /// Built from `[planner]` (`resolution_m`, `margin_m`; `kind` is not read).
+    pub fn from_config(cfg: &PlannerConfig, heuristic: Heuristic) -> Result<Self, PlanError> {
+        Ok(Self { params: GridParams::from_config(cfg)?, heuristic })
+    }
+
+    /// The heuristic that orders the search.
+    pub fn heuristic(&self) -> Heuristic {
+        self.heuristic
     }
 }
 
-impl PathPlanner for DijkstraPlanner {
-    fn kind(&self) -> &'static str {
-        Self::KIND
+impl PathPlanner for GridSearchPlanner {
+    fn kind(&self) -> &str {
+        self.heuristic.kind()
     }
 
     fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
-        plan_with(&self.params, problem, Heuristic::Zero)
-    }
-}
-
-/// `kind = "a-star"`: the same path cost as Dijkstra, fewer cells expanded.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AStarPlanner {
-    params: GridParams,
-}
-
-impl AStarPlanner {
-    /// The registered name.
-    pub const KIND: &'static str = "a-star";
-
-    /// Built from `[planner]` (`resolution_m`, `margin_m`).
-    pub fn from_config(cfg: &PlannerConfig) -> Result<Self, PlanError> {
-        Ok(Self { params: GridParams::from_config(cfg)? })
-    }
-}
-
-impl PathPlanner for AStarPlanner {
-    fn kind(&self) -> &'static str {
-        Self::KIND
-    }
-
-    fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
-        plan_with(&self.params, problem, Heuristic::Octile)
+        let (grid, s, t) = self.params.prepare(problem)?;
+        let path = shortest_path(&grid, s, t, self.heuristic).ok_or_else(|| self.params.unreachable(problem))?;
+        Ok(polyline(problem.start, &grid, &path.cells, problem.goal))
     }
 }
 

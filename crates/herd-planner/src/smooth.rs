@@ -19,7 +19,7 @@
 //!    with [`PlanError::Smoothing`].
 
 use crate::config::PlannerConfig;
-use herd_core::{PlanError, ReferencePath, Vec2, World};
+use herd_core::{PlanError, ReferencePath, SmoothingError, SmoothingStop, Vec2, World};
 use std::collections::BTreeSet;
 
 /// The smoothed reference path and how it was obtained.
@@ -96,7 +96,7 @@ fn midpoint(idx: &[usize], k: usize) -> Option<usize> {
 pub fn smooth(cfg: &PlannerConfig, world: &World, grid_path: &[Vec2]) -> Result<SmoothedPath, PlanError> {
     cfg.validate_parameters().map_err(crate::config_error)?;
     if let Some(i) = grid_path.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
-        return Err(PlanError::Smoothing(format!("grid path point {i} is not finite")));
+        return Err(PlanError::Smoothing(SmoothingError::NonFinitePoint { index: i }));
     }
     let mut raw: Vec<Vec2> = Vec::with_capacity(grid_path.len());
     for p in grid_path {
@@ -105,10 +105,7 @@ pub fn smooth(cfg: &PlannerConfig, world: &World, grid_path: &[Vec2]) -> Result<
         }
     }
     if raw.len() < 2 {
-        return Err(PlanError::Smoothing(format!(
-            "a reference path needs at least 2 distinct points, the planner gave {}",
-            raw.len()
-        )));
+        return Err(PlanError::Smoothing(SmoothingError::TooFewPoints { distinct: raw.len() }));
     }
     let clearance_m = cfg.clearance_m;
     let spacing_m = check_spacing_m(cfg.resolution_m);
@@ -116,22 +113,25 @@ pub fn smooth(cfg: &PlannerConfig, world: &World, grid_path: &[Vec2]) -> Result<
     let mut refinements = 0;
     loop {
         let waypoints: Vec<Vec2> = idx.iter().map(|&i| raw[i]).collect();
-        let path = ReferencePath::through(&waypoints).map_err(|e| PlanError::Smoothing(e.to_string()))?;
+        let path = ReferencePath::through(&waypoints).map_err(|e| PlanError::Smoothing(SmoothingError::Spline(e)))?;
         let check = curve_clearance(world, &path, clearance_m, spacing_m);
         if check.violations.is_empty() {
             return Ok(SmoothedPath { waypoints, path, min_clearance_m: check.min_distance_m, refinements });
         }
         let worst = check.violations[0];
-        let fail = |why: &str| {
+        let fail = |stop| {
             let q = path.position(worst);
-            PlanError::Smoothing(format!(
-                "{why}: after {refinements} refinements the curve near ({:.3}, {:.3}) comes {:.4} m from an \
-                 obstacle or leaves the bounds (clearance_m = {clearance_m})",
-                q.x, q.y, check.min_distance_m
-            ))
+            PlanError::Smoothing(SmoothingError::ClearanceNotReached {
+                stop,
+                refinements,
+                x: q.x,
+                y: q.y,
+                distance_m: check.min_distance_m,
+                clearance_m,
+            })
         };
         if refinements >= cfg.max_smoothing_iterations {
-            return Err(fail("max_smoothing_iterations reached"));
+            return Err(fail(SmoothingStop::MaxIterations));
         }
         let mut added = BTreeSet::new();
         for &sigma in &check.violations {
@@ -142,7 +142,7 @@ pub fn smooth(cfg: &PlannerConfig, world: &World, grid_path: &[Vec2]) -> Result<
             added.extend(pick);
         }
         if added.is_empty() {
-            return Err(fail("nothing left to refine"));
+            return Err(fail(SmoothingStop::NothingToRefine));
         }
         idx.extend(added);
         idx.sort_unstable();
@@ -154,11 +154,8 @@ pub fn smooth(cfg: &PlannerConfig, world: &World, grid_path: &[Vec2]) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use herd_core::{Aabb2, Obstacle, ObstacleShape};
-
-    fn v(x: f64, y: f64) -> Vec2 {
-        Vec2::new(x, y)
-    }
+    use crate::test_util::{circle, v};
+    use herd_core::Aabb2;
 
     #[test]
     fn shortcut_of_a_straight_staircase_is_its_ends() {
@@ -175,7 +172,7 @@ mod tests {
     fn smoothed_path_clearance_holds_around_an_obstacle() {
         // A grid-like path hugging a disk at exactly clearance + margin: shortcuts touch the
         // disk's clearance + margin/2, the spline bows, and relaxation must restore clearance.
-        let disk = Obstacle::new(ObstacleShape::Circle { center: v(5.0, 0.0), radius: 1.0 }).unwrap();
+        let disk = circle(5.0, 0.0, 1.0);
         let world = World::new(Aabb2::new(v(0.0, -5.0), v(10.0, 5.0)), vec![disk]).unwrap();
         let cfg = PlannerConfig { clearance_m: 0.5, ..PlannerConfig::default() };
         let r = 1.0 + cfg.clearance_m + cfg.margin_m;
@@ -197,14 +194,15 @@ mod tests {
 
     #[test]
     fn a_grid_path_through_an_obstacle_cannot_be_smoothed() {
-        let disk = Obstacle::new(ObstacleShape::Circle { center: v(5.0, 0.0), radius: 1.0 }).unwrap();
+        let disk = circle(5.0, 0.0, 1.0);
         let world = World::new(Aabb2::new(v(0.0, -5.0), v(10.0, 5.0)), vec![disk]).unwrap();
         let raw: Vec<Vec2> = (0..=10).map(|i| v(i as f64, 0.0)).collect();
         let err = smooth(&PlannerConfig::default(), &world, &raw).unwrap_err();
-        assert!(matches!(&err, PlanError::Smoothing(m) if m.contains("refine")), "{err}");
+        assert!(matches!(err, PlanError::Smoothing(SmoothingError::ClearanceNotReached { .. })), "{err}");
+        assert!(err.to_string().contains("refine"), "{err}");
         let err = smooth(&PlannerConfig::default(), &world, &[v(1.0, 1.0)]).unwrap_err();
-        assert!(matches!(err, PlanError::Smoothing(_)));
+        assert_eq!(err, PlanError::Smoothing(SmoothingError::TooFewPoints { distinct: 1 }));
         let err = smooth(&PlannerConfig::default(), &world, &[v(1.0, 1.0), v(f64::NAN, 0.0)]).unwrap_err();
-        assert!(matches!(err, PlanError::Smoothing(_)));
+        assert_eq!(err, PlanError::Smoothing(SmoothingError::NonFinitePoint { index: 1 }));
     }
 }

@@ -2,27 +2,13 @@
 //! worlds that must fail, and on random worlds.
 
 use super::*;
-use herd_core::{Aabb2, GoalConfig, Obstacle, ObstacleShape, StartConfig, WorldConfig};
+use crate::test_util::{PaperCase, paper, rect, v};
+use herd_core::{Aabb2, Blocked, GridError, Obstacle, ObstacleShape, SmoothingError, SmoothingStop, Unreachable};
 use proptest::prelude::*;
 
-fn v(x: f64, y: f64) -> Vec2 {
-    Vec2::new(x, y)
-}
-
-/// The parts of `scenarios/paper.toml` this layer reads (other sections are ignored).
-#[derive(serde::Deserialize)]
-struct PaperScenario {
-    world: WorldConfig,
-    start: StartConfig,
-    goal: GoalConfig,
-    planner: PlannerConfig,
-}
-
-fn paper() -> (PlannerConfig, World, Vec2, Vec2) {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper.toml")).unwrap();
-    let s: PaperScenario = toml::from_str(&text).unwrap();
-    s.planner.validate().unwrap();
-    (s.planner, s.world.build().unwrap(), s.start.pose().unwrap().position, s.goal.point().unwrap())
+/// The built-in kinds.
+fn kinds() -> Vec<String> {
+    PlannerRegistry::builtin().kinds().into_iter().map(str::to_owned).collect()
 }
 
 /// The properties every planned reference must have, checked independently of the planner's
@@ -56,10 +42,10 @@ fn with_kind(cfg: &PlannerConfig, kind: &str) -> PlannerConfig {
 
 #[test]
 fn all_planners_succeed_on_the_paper_world() {
-    let (cfg, world, start, goal) = paper();
+    let PaperCase { cfg, world, start, goal } = paper();
     let mut lengths = vec![];
-    for kind in planner_kinds() {
-        let cfg = with_kind(&cfg, kind);
+    for kind in kinds() {
+        let cfg = with_kind(&cfg, &kind);
         let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}: {e}"));
         assert_reference_ok(&world, &cfg, start, goal, &r);
         let len: f64 = r.grid_path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
@@ -73,7 +59,7 @@ fn all_planners_succeed_on_the_paper_world() {
 
 #[test]
 fn paper_potential_field_descends_without_escape_and_weaves() {
-    let (cfg, world, start, goal) = paper();
+    let PaperCase { cfg, world, start, goal } = paper();
     let planner = PotentialFieldPlanner::from_config(&cfg).unwrap();
     let run = planner.run(&PlanningProblem { world: &world, start, goal, clearance_m: cfg.clearance_m }).unwrap();
     assert_eq!(run.escapes, 0);
@@ -81,19 +67,15 @@ fn paper_potential_field_descends_without_escape_and_weaves() {
     assert!(run.polyline.iter().any(|p| p.y.abs() > 0.1));
 }
 
-fn rect(cx: f64, cy: f64, hx: f64, hy: f64) -> Obstacle {
-    Obstacle::new(ObstacleShape::Rectangle { center: v(cx, cy), half_extents: v(hx, hy), rotation_rad: 0.0 }).unwrap()
-}
-
 fn small_cfg() -> PlannerConfig {
     PlannerConfig { resolution_m: 0.1, clearance_m: 0.5, ..PlannerConfig::default() }
 }
 
-fn unreachable_detail(cfg: &PlannerConfig, world: &World, start: Vec2, goal: Vec2) -> Vec<String> {
-    planner_kinds()
+fn unreachable_cause(cfg: &PlannerConfig, world: &World, start: Vec2, goal: Vec2) -> Vec<Unreachable> {
+    kinds()
         .into_iter()
-        .map(|kind| match plan_reference(&with_kind(cfg, kind), world, start, goal) {
-            Err(PlanError::Unreachable { detail, .. }) => detail,
+        .map(|kind| match plan_reference(&with_kind(cfg, &kind), world, start, goal) {
+            Err(PlanError::Unreachable { cause, .. }) => cause,
             other => panic!("{kind}: expected Unreachable, got {other:?}"),
         })
         .collect()
@@ -102,8 +84,9 @@ fn unreachable_detail(cfg: &PlannerConfig, world: &World, start: Vec2, goal: Vec
 #[test]
 fn wall_across_the_world_is_unreachable() {
     let world = World::new(Aabb2::new(v(0.0, 0.0), v(10.0, 6.0)), vec![rect(5.0, 3.0, 0.2, 3.5)]).unwrap();
-    for detail in unreachable_detail(&small_cfg(), &world, v(1.0, 3.0), v(9.0, 3.0)) {
-        assert!(detail.contains("wall"), "{detail}");
+    for cause in unreachable_cause(&small_cfg(), &world, v(1.0, 3.0), v(9.0, 3.0)) {
+        assert_eq!(cause, Unreachable::WalledOff);
+        assert!(cause.to_string().contains("wall"), "{cause}");
     }
 }
 
@@ -121,8 +104,9 @@ fn gap_world(gap_m: f64) -> World {
 fn gap_narrower_than_twice_the_clearance_is_too_narrow() {
     let cfg = small_cfg();
     let world = gap_world(2.0 * cfg.clearance_m - 0.1);
-    for detail in unreachable_detail(&cfg, &world, v(1.0, 3.0), v(9.0, 3.0)) {
-        assert!(detail.contains("too narrow for the clearance"), "{detail}");
+    for cause in unreachable_cause(&cfg, &world, v(1.0, 3.0), v(9.0, 3.0)) {
+        assert!(matches!(cause, Unreachable::TooNarrow { .. }), "{cause}");
+        assert!(cause.to_string().contains("too narrow for the clearance"), "{cause}");
     }
 }
 
@@ -130,8 +114,8 @@ fn gap_narrower_than_twice_the_clearance_is_too_narrow() {
 fn gap_wider_than_the_grid_inflation_is_passed_by_every_planner() {
     let cfg = small_cfg();
     let world = gap_world(2.0 * (cfg.clearance_m + cfg.margin_m) + 2.0 * cfg.resolution_m);
-    for kind in planner_kinds() {
-        let cfg = with_kind(&cfg, kind);
+    for kind in kinds() {
+        let cfg = with_kind(&cfg, &kind);
         let r = plan_reference(&cfg, &world, v(1.0, 3.0), v(9.0, 3.0)).unwrap_or_else(|e| panic!("{kind}: {e}"));
         assert_reference_ok(&world, &cfg, v(1.0, 3.0), v(9.0, 3.0), &r);
     }
@@ -140,19 +124,24 @@ fn gap_wider_than_the_grid_inflation_is_passed_by_every_planner() {
 #[test]
 fn blocked_start_and_goal_are_reported_with_reasons() {
     let world = World::new(Aabb2::new(v(0.0, 0.0), v(10.0, 6.0)), vec![rect(5.0, 3.0, 1.0, 1.0)]).unwrap();
-    for kind in planner_kinds() {
-        let cfg = with_kind(&small_cfg(), kind);
+    for kind in kinds() {
+        let cfg = with_kind(&small_cfg(), &kind);
         let plan = |s, g| plan_reference(&cfg, &world, s, g).unwrap_err();
         let e = plan(v(5.0, 3.0), v(9.0, 3.0));
-        assert!(matches!(&e, PlanError::StartBlocked { reason, .. } if reason.contains("inside obstacle 0")), "{e}");
+        assert!(matches!(e, PlanError::StartBlocked { reason: Blocked::InsideObstacle { obstacle: 0 }, .. }), "{e}");
+        assert!(e.to_string().contains("inside obstacle 0"), "{e}");
         let e = plan(v(3.8, 3.0), v(9.0, 3.0));
-        assert!(matches!(&e, PlanError::StartBlocked { reason, .. } if reason.contains("clearance")), "{e}");
+        assert!(matches!(e, PlanError::StartBlocked { reason: Blocked::TooClose { obstacle: 0, .. }, .. }), "{e}");
+        assert!(e.to_string().contains("closer than clearance_m = 0.5"), "{e}");
         let e = plan(v(1.0, 3.0), v(11.0, 3.0));
-        assert!(matches!(&e, PlanError::GoalBlocked { reason, .. } if reason.contains("outside the bounds")), "{e}");
+        assert!(matches!(e, PlanError::GoalBlocked { reason: Blocked::OutsideBounds { .. }, .. }), "{e}");
+        assert!(e.to_string().contains("outside the bounds [0, 10] × [0, 6]"), "{e}");
         let e = plan(v(1.0, 3.0), v(6.2, 3.0));
-        assert!(matches!(&e, PlanError::GoalBlocked { reason, .. } if reason.contains("clearance")), "{e}");
+        assert!(matches!(e, PlanError::GoalBlocked { reason: Blocked::TooClose { .. }, .. }), "{e}");
         let e = plan(v(1.0, f64::NAN), v(9.0, 3.0));
-        assert!(matches!(e, PlanError::StartBlocked { .. }), "{e}");
+        assert!(matches!(e, PlanError::StartBlocked { reason: Blocked::NonFinite, .. }), "{e}");
+        let e = plan(v(1.0, 3.0), v(1.0, 3.0));
+        assert!(matches!(e, PlanError::GoalBlocked { reason: Blocked::CoincidesWithStart { .. }, .. }), "{e}");
     }
 }
 
@@ -164,14 +153,15 @@ fn invalid_config_is_an_error_not_a_panic() {
     assert!(e.contains("[planner]") && e.contains("key `resolution_m`") && e.contains("got 0"), "{e}");
     let cfg = PlannerConfig { resolution_m: 1e-4, ..small_cfg() };
     let e = plan_reference(&cfg, &world, v(1.0, 1.0), v(9.0, 5.0)).unwrap_err();
-    assert!(matches!(&e, PlanError::Grid(m) if m.contains("100000×60000")), "{e}");
+    assert!(matches!(e, PlanError::Grid(GridError::TooLarge { max_cells: MAX_GRID_CELLS, .. })), "{e}");
+    assert!(e.to_string().contains("a 100000×60000 grid (6000000000 cells)"), "{e}");
 }
 
 #[test]
 fn start_and_goal_in_the_same_cell_still_give_an_exact_path() {
     let world = World::new(Aabb2::new(v(0.0, 0.0), v(10.0, 6.0)), vec![]).unwrap();
-    for kind in planner_kinds() {
-        let cfg = with_kind(&small_cfg(), kind);
+    for kind in kinds() {
+        let cfg = with_kind(&small_cfg(), &kind);
         let (s, g) = (v(5.01, 3.01), v(5.06, 3.03));
         let r = plan_reference(&cfg, &world, s, g).unwrap();
         assert_reference_ok(&world, &cfg, s, g, &r);
@@ -205,7 +195,7 @@ proptest! {
         gy in 1.0..7.0f64,
     ) {
         let world = World::new(Aabb2::new(v(0.0, 0.0), v(12.0, 8.0)), obstacles).unwrap();
-        let cfg = PlannerConfig { kind: planner_kinds()[kind].to_owned(), resolution_m: 0.1, clearance_m: 0.4, ..PlannerConfig::default() };
+        let cfg = PlannerConfig { kind: kinds()[kind].clone(), resolution_m: 0.1, clearance_m: 0.4, ..PlannerConfig::default() };
         let (start, goal) = (v(1.0, sy), v(11.0, gy));
         match plan_reference(&cfg, &world, start, goal) {
             Ok(r) => assert_reference_ok(&world, &cfg, start, goal, &r),
@@ -223,11 +213,8 @@ proptest! {
     ) {
         let world = World::new(Aabb2::new(v(0.0, 0.0), v(12.0, 8.0)), obstacles).unwrap();
         let cfg = PlannerConfig { resolution_m: 0.1, clearance_m: 0.4, ..PlannerConfig::default() };
-        let planner: Box<dyn herd_core::PathPlanner> = if astar {
-            Box::new(AStarPlanner::from_config(&cfg).unwrap())
-        } else {
-            Box::new(DijkstraPlanner::from_config(&cfg).unwrap())
-        };
+        let heuristic = if astar { Heuristic::Octile } else { Heuristic::Zero };
+        let planner = GridSearchPlanner::from_config(&cfg, heuristic).unwrap();
         let problem = PlanningProblem { world: &world, start: v(1.0, 4.0), goal: v(11.0, 4.0), clearance_m: 0.4 };
         if let Ok(path) = planner.plan(&problem) {
             let d = inflation_radius(cfg.clearance_m, cfg.margin_m, cfg.resolution_m);
@@ -257,5 +244,52 @@ fn smoothing_relaxation_restores_clearance_where_the_spline_bows_into_an_obstacl
     // Without relaxation the first fit violates the clearance.
     let no_relax = PlannerConfig { max_smoothing_iterations: 0, ..cfg };
     let e = smooth(&no_relax, &world, &r.grid_path).unwrap_err();
-    assert!(matches!(&e, PlanError::Smoothing(m) if m.contains("max_smoothing_iterations")), "{e}");
+    assert!(
+        matches!(
+            e,
+            PlanError::Smoothing(SmoothingError::ClearanceNotReached { stop: SmoothingStop::MaxIterations, .. })
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("max_smoothing_iterations reached: after 0 refinements"), "{e}");
+}
+
+/// A caller's planner: the straight segment (valid in an empty world).
+#[derive(Debug)]
+struct Straight {
+    name: String,
+}
+
+impl herd_core::PathPlanner for Straight {
+    fn kind(&self) -> &str {
+        &self.name
+    }
+
+    fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
+        Ok(vec![problem.start, problem.goal])
+    }
+}
+
+#[test]
+fn a_registered_planner_goes_through_the_shared_smoothing_and_time_law() {
+    let world = World::new(Aabb2::new(v(0.0, 0.0), v(10.0, 6.0)), vec![]).unwrap();
+    let (start, goal) = (v(1.0, 1.0), v(9.0, 5.0));
+    let mut registry = PlannerRegistry::builtin();
+    registry.register("straight", |cfg: &PlannerConfig| Ok(Box::new(Straight { name: cfg.kind.clone() })));
+    let cfg = with_kind(&small_cfg(), "straight");
+    let r = plan_reference_in(&registry, &cfg, &world, start, goal).unwrap();
+    assert_reference_ok(&world, &cfg, start, goal, &r);
+    assert_eq!(r.grid_path, vec![start, goal]);
+    assert!((r.trajectory.path().length() - (goal - start).norm()).abs() < 1e-9);
+    // The same through the planner object, and the built-ins are unknown to it only by name.
+    let direct = plan_reference_with(&Straight { name: "straight".into() }, &cfg, &world, start, goal).unwrap();
+    assert_eq!(direct, r);
+    let e = plan_reference(&cfg, &world, start, goal).unwrap_err();
+    assert!(e.to_string().contains("unknown planner kind \"straight\""), "{e}");
+    // A built-in through the registry is exactly plan_reference.
+    let astar = with_kind(&small_cfg(), "a-star");
+    assert_eq!(
+        plan_reference_in(&registry, &astar, &world, start, goal).unwrap(),
+        plan_reference(&astar, &world, start, goal).unwrap()
+    );
 }
