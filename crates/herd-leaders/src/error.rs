@@ -8,8 +8,12 @@ pub enum LeaderError {
     /// A `[leaders]` key failed validation (the key is relative to `[leaders]`).
     #[error("invalid [leaders] configuration: {0}")]
     Config(#[from] InvalidKey),
-    /// `dt_s` is above the linear stability limit of the chosen integrator.
-    #[error("time step dt_s = {dt_s} s is above the stability limit {limit_s} s of this network and integrator")]
+    /// `dt_s` is above the linear stability limit of the chosen integrator. The message is
+    /// complete for a user: the caller only names the key that set `dt_s`.
+    #[error(
+        "{dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
+         (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
+    )]
     TimeStepTooLarge {
         /// The requested step, seconds.
         dt_s: f64,

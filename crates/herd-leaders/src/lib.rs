@@ -15,6 +15,30 @@
 //!
 //! It exposes its time-varying domain to layer 3 through [`herd_core::LeaderDomain`].
 //!
+//! ```
+//! use herd_core::rng::{Stream, seeded_stream};
+//! use herd_core::{Aabb2, Pose2, ReferencePath, ReferenceTrajectory, Vec2, World};
+//! use herd_leaders::{LeaderNetwork, LeadersConfig};
+//!
+//! let world = World::new(Aabb2::new(Vec2::new(-10.0, -10.0), Vec2::new(30.0, 10.0)), vec![])?;
+//! let path = ReferencePath::through(&[Vec2::new(0.0, 0.0), Vec2::new(20.0, 0.0)])?;
+//! let gamma = ReferenceTrajectory::new(path, 1.0, 2.0);
+//!
+//! // Ten leaders at rest on the start of the path, heading along it.
+//! let start = Pose2 { position: Vec2::zeros(), heading_rad: 0.0 };
+//! let cfg = LeadersConfig::default();
+//! let mut leaders = LeaderNetwork::new(&cfg, start, &mut seeded_stream(7, Stream::LeaderInit))?;
+//! let dt_s = 1e-3;
+//! leaders.check_time_step(dt_s)?; // below the integrator's stability limit
+//! for k in 0..5_000 {
+//!     leaders.step(&gamma.sample(k as f64 * dt_s), &world, dt_s)?;
+//! }
+//! let head = leaders.head_center();
+//! println!("after 5 s the head is at ({:.2}, {:.2})", head.x, head.y);
+//! assert!(head.x > 1.0 && head.y.abs() < 0.1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! ## Boundaries
 //! `herd-leaders` depends on `herd-core` only. It must never depend on `herd-planner`,
 //! `herd-followers`, `herd-render` or `herd-sim`: it receives the reference as a

@@ -213,16 +213,8 @@ impl LeaderNetwork {
     /// each from its own [`LocalView`].
     pub fn compute_forces(&mut self, reference: &ReferenceSample, world: &World) -> &[Vec2] {
         let head = head_reference(reference, 0.0);
-        evaluate_forces(
-            &self.ladder,
-            &self.config,
-            &self.x,
-            &self.v,
-            &head,
-            world,
-            &mut self.work.neighbours,
-            &mut self.work.force,
-        );
+        let env = ForceEnvironment { ladder: &self.ladder, params: &self.config, head: &head, world };
+        evaluate_forces(&env, &self.x, &self.v, &mut self.work.neighbours, &mut self.work.force);
         &self.work.force
     }
 
@@ -274,7 +266,8 @@ impl LeaderNetwork {
         const STAGES: [(f64, f64, f64); 4] = [(0.0, 1.0, 0.5), (0.5, 2.0, 0.5), (0.5, 2.0, 1.0), (1.0, 1.0, 0.0)];
         for (offset, weight, next) in STAGES {
             let head = head_reference(reference, offset * h);
-            evaluate_forces(&self.ladder, &self.config, &w.xs, &w.vs, &head, world, &mut w.neighbours, &mut w.force);
+            let env = ForceEnvironment { ladder: &self.ladder, params: &self.config, head: &head, world };
+            evaluate_forces(&env, &w.xs, &w.vs, &mut w.neighbours, &mut w.force);
             for k in 0..w.xs.len() {
                 let a = inv_m * w.force[k];
                 w.sum_x[k] += weight * w.vs[k];
@@ -313,19 +306,27 @@ fn head_reference(r: &ReferenceSample, offset_s: f64) -> HeadReference {
     }
 }
 
+/// What the forces of one evaluation read besides the state: the ladder, the parameters, the
+/// head's reference and the world.
+#[derive(Clone, Copy)]
+struct ForceEnvironment<'a> {
+    ladder: &'a Ladder,
+    params: &'a LeadersConfig,
+    head: &'a HeadReference,
+    world: &'a World,
+}
+
 /// Every leader's force from its own local view: its neighbours' states are gathered from
 /// the graph's neighbour list, its sensing from its own position, the reference only for
 /// leaders 1 and 2.
 fn evaluate_forces(
-    ladder: &Ladder,
-    params: &LeadersConfig,
+    env: &ForceEnvironment<'_>,
     x: &[Vec2],
     v: &[Vec2],
-    head: &HeadReference,
-    world: &World,
     neighbours: &mut Vec<NeighbourState>,
     out: &mut [Vec2],
 ) {
+    let ForceEnvironment { ladder, params, head, world } = *env;
     for k in 0..x.len() {
         neighbours.clear();
         for a in ladder.neighbours(k) {

@@ -87,7 +87,13 @@ fn stability_default_limit_is_0_039_s_and_larger_steps_are_rejected() {
     assert!(net.check_time_step(limit).is_ok());
     let err = net.check_time_step(0.05).unwrap_err();
     assert_eq!(err, LeaderError::TimeStepTooLarge { dt_s: 0.05, limit_s: limit });
-    assert!(err.to_string().contains("0.05"), "{err}");
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "0.05 s is above the stability limit {limit:.4} s of this leader network and integrator \
+             (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
+        )
+    );
     for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
         assert!(matches!(net.check_time_step(bad), Err(LeaderError::InvalidTimeStep { .. })));
     }

@@ -614,13 +614,7 @@ fn check_leaders(s: &LoadedScenario) -> Result<(), (String, String)> {
         .and_then(|n| n.check_time_step(cfg.sim.dt_s));
     match built {
         Ok(()) => Ok(()),
-        Err(LeaderError::TimeStepTooLarge { dt_s, limit_s }) => Err((
-            "sim.dt_s".into(),
-            format!(
-                "sim.dt_s = {dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
-                 (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
-            ),
-        )),
+        Err(e @ LeaderError::TimeStepTooLarge { .. }) => Err(("sim.dt_s".into(), format!("sim.dt_s = {e}"))),
         Err(LeaderError::Config(k)) => {
             let k = k.within("leaders");
             Err((k.key, k.message))

@@ -99,13 +99,7 @@ fn to_steps(period_s: f64, dt_s: f64) -> u64 {
 
 fn leader_error(e: LeaderError) -> SimError {
     match e {
-        LeaderError::TimeStepTooLarge { dt_s, limit_s } => SimError::Invalid(InvalidKey::new(
-            "sim.dt_s",
-            format!(
-                "{dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
-                 (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
-            ),
-        )),
+        LeaderError::TimeStepTooLarge { .. } => SimError::Invalid(InvalidKey::new("sim.dt_s", e.to_string())),
         LeaderError::Config(k) => SimError::Invalid(k.within("leaders")),
         LeaderError::NonConvexMesh { .. } => {
             SimError::Invalid(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))
