@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use herd_render::{ReplayOptions, render_path_svg, synthetic::synthetic_recording, write_run_outputs};
+use herd_render::{FigureSelection, PATH_SVG, render_path_svg, render_run_files, synthetic::synthetic_recording};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -22,9 +22,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grid_path: Vec<_> =
         rec.scene.reference_path.iter().map(|p| herd_core::Vec2::new(p.x, (p.y * 4.0).round() / 4.0)).collect();
     std::fs::create_dir_all(&dir)?;
-    std::fs::write(dir.join("path.svg"), render_path_svg(&rec.scene, &grid_path)?)?;
-    let mut files = vec![dir.join("path.svg")];
-    files.extend(write_run_outputs(&rec, &dir, &ReplayOptions::default())?);
+    std::fs::write(dir.join(PATH_SVG), render_path_svg(&rec.scene, &grid_path)?)?;
+    let mut files = vec![dir.join(PATH_SVG)];
+    for file in render_run_files(&rec, &FigureSelection::default())? {
+        std::fs::write(dir.join(file.name), &file.bytes)?;
+        files.push(dir.join(file.name));
+    }
     for f in &files {
         println!("{:>12} bytes  {}", std::fs::metadata(f)?.len(), f.display());
     }

@@ -1,7 +1,5 @@
 //! The one error type of this crate.
 
-use std::path::PathBuf;
-
 /// What can go wrong when rendering recorded data.
 ///
 /// Every variant carries the offending value or position so that the message alone says what
@@ -82,9 +80,15 @@ pub enum RenderError {
         /// What was being plotted.
         what: &'static str,
     },
-    /// The drawing backend failed (plotters).
-    #[error("drawing failed: {0}")]
-    Draw(String),
+    /// The drawing backend failed (plotters; the cause is kept as the source).
+    #[error("drawing failed: {source}")]
+    Draw {
+        /// The plotters error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// The data of a sweep figure do not have the declared shape.
+    #[error("sweep data: {0}")]
+    SweepData(SweepDataError),
     /// The embedded font could not be registered.
     #[error("the embedded Noto Sans font could not be registered with plotters")]
     Font,
@@ -94,19 +98,61 @@ pub enum RenderError {
     /// JSON encoding of the replay data failed.
     #[error("JSON encoding of the replay data failed: {0}")]
     Json(#[from] serde_json::Error),
-    /// Writing an output file failed.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
 }
 
 impl RenderError {
-    /// Wraps any plotters drawing error (they are generic over the backend, so we keep text).
-    pub(crate) fn draw(e: impl std::fmt::Display) -> Self {
-        Self::Draw(e.to_string())
+    /// Wraps any plotters drawing error as the source of [`RenderError::Draw`].
+    pub(crate) fn draw(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self::Draw { source: Box::new(e) }
     }
+}
+
+/// What is wrong with a [`crate::sweep::SweepPlot`] (the payload of [`RenderError::SweepData`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepDataError {
+    /// No swept key or no metric.
+    #[error("needs at least one key and one metric, got {keys} and {metrics}")]
+    Empty {
+        /// Swept keys given.
+        keys: usize,
+        /// Metrics given.
+        metrics: usize,
+    },
+    /// A swept key without values.
+    #[error("key `{key}` has no values")]
+    NoValues {
+        /// The dotted key.
+        key: String,
+    },
+    /// Numeric values that are not finite or not one per label.
+    #[error("key `{key}`: numeric values must be finite, one per label")]
+    BadNumeric {
+        /// The dotted key.
+        key: String,
+    },
+    /// A point with the wrong number of levels or values.
+    #[error("point {point} has {levels} levels and {values} values, expected {keys} and {metrics}")]
+    PointShape {
+        /// Index of the point.
+        point: usize,
+        /// Levels given.
+        levels: usize,
+        /// Values given.
+        values: usize,
+        /// Swept keys.
+        keys: usize,
+        /// Metrics.
+        metrics: usize,
+    },
+    /// A level beyond the key's values.
+    #[error("point {point}: level {level} of key `{key}` is out of range")]
+    LevelOutOfRange {
+        /// Index of the point.
+        point: usize,
+        /// The level given.
+        level: usize,
+        /// The dotted key.
+        key: String,
+    },
 }

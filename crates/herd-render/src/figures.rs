@@ -44,7 +44,7 @@ impl Figure for PathFigure<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
         let area = root.titled("Planned reference path", (FONT, 24)).map_err(RenderError::draw)?;
         let (mut chart, _) = equal_aspect_chart(&area, scene_view(self.scene), "x (m)", "y (m)")?;
         draw_world(&mut chart, self.scene)?;
@@ -126,7 +126,7 @@ impl Figure for SnapshotsFigure<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
         let rec = self.rec;
         let title = format!(
             "{}: {} leaders, {} followers (snapshots at 1/4, 1/2, 3/4 and the end)",
@@ -199,7 +199,7 @@ impl Figure for ErrorsFigure<'_> {
         (1200, 800)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
         let m = &self.rec.metrics;
         let title = format!("{}: tracking error and coverage error", self.rec.name);
         let body = root.titled(&title, (FONT, 22)).map_err(RenderError::draw)?;
@@ -291,7 +291,7 @@ impl Figure for VirtualFigure<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
         let rec = self.rec;
         let snap =
             rec.final_virtual.as_ref().ok_or_else(|| RenderError::NoVirtualSnapshot { name: rec.name.clone() })?;

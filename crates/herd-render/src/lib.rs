@@ -1,7 +1,7 @@
 //! # herd-render: pictures of recorded swarm-herding runs
 //!
 //! This crate owns all rendering of the project, and only rendering. It reads plain recorded
-//! data ([`RunRecording`], [`Scene`]) and writes:
+//! data ([`RunRecording`], [`Scene`]) and renders:
 //!
 //! - `path.svg` — the planned path over the world ([`render_path_svg`]);
 //! - `snapshots.svg` / `.png` — the paper's Fig. 3, four panels at ¼, ½, ¾ and the end of the
@@ -12,6 +12,34 @@
 //!   ([`render_virtual_svg`]);
 //! - `replay.html` — one self-contained animated page, no network access
 //!   ([`render_replay_html`]).
+//!
+//! [`render_run_files`] renders the run outputs a [`FigureSelection`] asks for, in the order
+//! they are written, under the file names of this crate ([`SNAPSHOTS_SVG`], …); writing them
+//! (atomically) is the caller's job: this crate does no file I/O.
+//!
+//! ```
+//! use herd_core::{Aabb2, Vec2, World};
+//! use herd_render::{FigureSelection, MetricsSample, RunRecording, Scene, render_run_files};
+//!
+//! let world = World::new(Aabb2::new(Vec2::new(-2.0, -3.0), Vec2::new(12.0, 3.0)), vec![])?;
+//! let path: Vec<Vec2> = (0..=20).map(|i| Vec2::new(0.5 * i as f64, 0.0)).collect();
+//! let scene = Scene::from_world(&world, 0.5, path, Vec2::new(0.0, 0.0), Vec2::new(10.0, 0.0), 0.5);
+//!
+//! // Four leaders (one mesh) driving along x, recorded twice a second.
+//! let mut rec = RunRecording::new("demo", scene, 4, 0, (1.0, 1.0), 21);
+//! for k in 0..=20 {
+//!     let (t_s, x) = (0.5 * k as f64, 0.45 * k as f64);
+//!     let leaders = [Vec2::new(x + 1.0, 0.5), Vec2::new(x + 1.0, -0.5), Vec2::new(x, 0.5), Vec2::new(x, -0.5)];
+//!     rec.push_frame(t_s, &leaders, &[], Some(Vec2::new(x + 0.5, 0.0)));
+//!     let (tracking_error_m, coverage_error, max_strain) = (0.0, f64::NAN, 0.0);
+//!     let (min_clearance_m, followers_outside) = (f64::INFINITY, 0);
+//!     rec.push_metrics(MetricsSample { t_s, tracking_error_m, coverage_error, max_strain, min_clearance_m, followers_outside });
+//! }
+//! let files = render_run_files(&rec, &FigureSelection { replay: None, ..FigureSelection::default() })?;
+//! let names: Vec<_> = files.iter().map(|f| f.name).collect();
+//! assert_eq!(names, ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png"]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! Figures are drawn with `plotters` (SVG and bitmap backends, the embedded Noto Sans font);
 //! PNGs are encoded with the `png` crate. The same input gives byte-identical output.
@@ -27,45 +55,21 @@
 mod error;
 mod figures;
 mod model;
+mod outputs;
 mod plot;
 mod replay;
 pub mod sweep;
+#[cfg(any(test, feature = "test-util"))]
 pub mod synthetic;
 
-use std::path::{Path, PathBuf};
-
-pub use error::RenderError;
+pub use error::{RenderError, SweepDataError};
 pub use figures::{
     render_errors_png, render_errors_svg, render_path_svg, render_snapshots_png, render_snapshots_svg,
     render_virtual_svg,
 };
 pub use model::{Frame, MetricsSample, RunRecording, Scene, VirtualSnapshot};
+pub use outputs::{
+    ERRORS_PNG, ERRORS_SVG, FigureSelection, PATH_SVG, REPLAY_HTML, RenderedFile, SNAPSHOTS_PNG, SNAPSHOTS_SVG,
+    VIRTUAL_SVG, render_run_files,
+};
 pub use replay::{ReplayOptions, render_replay_html};
-
-fn write(dir: &Path, name: &str, bytes: &[u8], written: &mut Vec<PathBuf>) -> Result<(), RenderError> {
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).map_err(|source| RenderError::Io { path: path.clone(), source })?;
-    written.push(path);
-    Ok(())
-}
-
-/// Writes every run figure into `dir` (created if missing): `snapshots.svg`,
-/// `snapshots.png`, `errors.svg` and `errors.png` (when there are metrics), `virtual.svg`
-/// (when there is a final virtual snapshot) and `replay.html`. Returns the files written,
-/// in that order. Fails on the first error, naming the file for I/O errors.
-pub fn write_run_outputs(rec: &RunRecording, dir: &Path, replay: &ReplayOptions) -> Result<Vec<PathBuf>, RenderError> {
-    rec.validate()?;
-    std::fs::create_dir_all(dir).map_err(|source| RenderError::Io { path: dir.to_path_buf(), source })?;
-    let mut written = Vec::new();
-    write(dir, "snapshots.svg", render_snapshots_svg(rec)?.as_bytes(), &mut written)?;
-    write(dir, "snapshots.png", &render_snapshots_png(rec)?, &mut written)?;
-    if !rec.metrics.is_empty() {
-        write(dir, "errors.svg", render_errors_svg(rec)?.as_bytes(), &mut written)?;
-        write(dir, "errors.png", &render_errors_png(rec)?, &mut written)?;
-    }
-    if rec.final_virtual.is_some() {
-        write(dir, "virtual.svg", render_virtual_svg(rec)?.as_bytes(), &mut written)?;
-    }
-    write(dir, "replay.html", render_replay_html(rec, replay)?.as_bytes(), &mut written)?;
-    Ok(written)
-}

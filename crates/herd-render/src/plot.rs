@@ -54,7 +54,7 @@ pub(crate) trait Figure {
     /// Canvas size, pixels.
     fn size(&self) -> (u32, u32);
     /// Draws the whole figure on `root`.
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError>;
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError>;
 }
 
 /// Renders a figure to SVG text.
@@ -108,14 +108,16 @@ const X_LABEL_PX: u32 = 42;
 /// Width of the y tick-label area, pixels.
 const Y_LABEL_PX: u32 = 58;
 
-fn chart_builder<'a, 'b, DB: DrawingBackend>(area: &'a DrawingArea<DB, Shift>) -> ChartBuilder<'a, 'b, DB> {
+fn chart_builder<'a, 'b, DB: DrawingBackend<ErrorType: 'static>>(
+    area: &'a DrawingArea<DB, Shift>,
+) -> ChartBuilder<'a, 'b, DB> {
     let mut b = ChartBuilder::on(area);
     b.margin(MARGIN_PX).margin_right(MARGIN_PX + 8).x_label_area_size(X_LABEL_PX).y_label_area_size(Y_LABEL_PX);
     b
 }
 
 /// A chart over `x` × `y` with labelled axes and a faint grid.
-pub(crate) fn plain_chart<'a, DB: DrawingBackend>(
+pub(crate) fn plain_chart<'a, DB: DrawingBackend<ErrorType: 'static>>(
     area: &'a DrawingArea<DB, Shift>,
     x: (f64, f64),
     y: (f64, f64),
@@ -141,7 +143,7 @@ pub(crate) fn plain_chart<'a, DB: DrawingBackend>(
 /// A chart showing at least `view` with equal scales on both axes (one metre is as long
 /// horizontally as vertically): the shorter side of the view is widened about its centre.
 /// Also returns the scale, pixels per metre.
-pub(crate) fn equal_aspect_chart<'a, DB: DrawingBackend>(
+pub(crate) fn equal_aspect_chart<'a, DB: DrawingBackend<ErrorType: 'static>>(
     area: &'a DrawingArea<DB, Shift>,
     view: Aabb2,
     x_desc: &str,
@@ -215,7 +217,7 @@ pub(crate) fn circle_points(c: Vec2, r: f64, segments: usize) -> Vec<(f64, f64)>
 }
 
 /// Draws a polyline split at non-finite points.
-pub(crate) fn draw_polyline<DB: DrawingBackend>(
+pub(crate) fn draw_polyline<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut Chart<'_, DB>,
     points: &[Vec2],
     style: ShapeStyle,
@@ -232,7 +234,10 @@ pub(crate) fn draw_polyline<DB: DrawingBackend>(
 }
 
 /// Draws the bounds frame, the obstacles (filled) and their inflated outlines (faint).
-pub(crate) fn draw_world<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, scene: &Scene) -> Result<(), RenderError> {
+pub(crate) fn draw_world<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    scene: &Scene,
+) -> Result<(), RenderError> {
     let b = scene.bounds;
     let frame =
         vec![(b.min.x, b.min.y), (b.max.x, b.min.y), (b.max.x, b.max.y), (b.min.x, b.max.y), (b.min.x, b.min.y)];
@@ -261,7 +266,7 @@ pub(crate) fn draw_world<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, scene: &
 }
 
 /// Draws the start marker and the goal disc of its radius.
-pub(crate) fn draw_start_goal<DB: DrawingBackend>(
+pub(crate) fn draw_start_goal<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut Chart<'_, DB>,
     scene: &Scene,
     legend: bool,
@@ -315,7 +320,7 @@ pub(crate) fn ladder_edges(leader_count: usize) -> Vec<(usize, usize)> {
 
 /// Draws the leader mesh (springs as thin lines, leaders as blue circles), the followers
 /// (dots) and the reference point of one frame.
-pub(crate) fn draw_swarm<DB: DrawingBackend>(
+pub(crate) fn draw_swarm<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut Chart<'_, DB>,
     frame: &Frame,
     edges: &[(usize, usize)],
@@ -359,7 +364,7 @@ pub(crate) fn draw_swarm<DB: DrawingBackend>(
 }
 
 /// Draws the legend box of a chart (upper right, white background).
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a>(
+pub(crate) fn draw_legend<'a, DB: DrawingBackend<ErrorType: 'static> + 'a>(
     chart: &mut Chart<'a, DB>,
     pos: SeriesLabelPosition,
 ) -> Result<(), RenderError> {

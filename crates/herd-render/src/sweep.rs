@@ -11,8 +11,8 @@ use std::collections::BTreeMap;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::RenderError;
 use crate::plot::{FONT, Figure, draw_legend, to_png, to_svg};
+use crate::{RenderError, SweepDataError};
 
 /// One swept key: its values in batch order.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,34 +53,30 @@ pub struct SweepPlot {
 impl SweepPlot {
     /// Checks that every point and axis has the declared shape.
     pub fn validate(&self) -> Result<(), RenderError> {
-        let bad = |m: String| Err(RenderError::Draw(format!("sweep data: {m}")));
+        let bad = |e: SweepDataError| Err(RenderError::SweepData(e));
         if self.axes.is_empty() || self.metrics.is_empty() {
-            return bad(format!(
-                "needs at least one key and one metric, got {} and {}",
-                self.axes.len(),
-                self.metrics.len()
-            ));
+            return bad(SweepDataError::Empty { keys: self.axes.len(), metrics: self.metrics.len() });
         }
         for a in &self.axes {
             if a.labels.is_empty() {
-                return bad(format!("key `{}` has no values", a.name));
+                return bad(SweepDataError::NoValues { key: a.name.clone() });
             }
             if a.numeric.as_ref().is_some_and(|n| n.len() != a.labels.len() || n.iter().any(|x| !x.is_finite())) {
-                return bad(format!("key `{}`: numeric values must be finite, one per label", a.name));
+                return bad(SweepDataError::BadNumeric { key: a.name.clone() });
             }
         }
         for (i, p) in self.points.iter().enumerate() {
             if p.levels.len() != self.axes.len() || p.values.len() != self.metrics.len() {
-                return bad(format!(
-                    "point {i} has {} levels and {} values, expected {} and {}",
-                    p.levels.len(),
-                    p.values.len(),
-                    self.axes.len(),
-                    self.metrics.len()
-                ));
+                return bad(SweepDataError::PointShape {
+                    point: i,
+                    levels: p.levels.len(),
+                    values: p.values.len(),
+                    keys: self.axes.len(),
+                    metrics: self.metrics.len(),
+                });
             }
             if let Some((k, &l)) = p.levels.iter().enumerate().find(|(k, l)| **l >= self.axes[*k].labels.len()) {
-                return bad(format!("point {i}: level {l} of key `{}` is out of range", self.axes[k].name));
+                return bad(SweepDataError::LevelOutOfRange { point: i, level: l, key: self.axes[k].name.clone() });
             }
         }
         Ok(())
@@ -151,7 +147,12 @@ fn tick(x: f64, span: f64) -> String {
 }
 
 impl SweepFigure<'_> {
-    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, m: usize, k: usize) -> Result<(), RenderError> {
+    fn panel<DB: DrawingBackend<ErrorType: 'static>>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        m: usize,
+        k: usize,
+    ) -> Result<(), RenderError> {
         let plot = self.plot;
         let axis = &plot.axes[k];
         let series = plot.series(m, k);
@@ -257,7 +258,7 @@ impl Figure for SweepFigure<'_> {
         (PANEL_PX.0 * cols, 50 + PANEL_PX.1 * rows)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
+    fn draw<DB: DrawingBackend<ErrorType: 'static>>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), RenderError> {
         let title = format!("Batch `{}`: mean over seeds, bars from min to max", self.plot.title);
         let body = root.titled(&title, (FONT, 22)).map_err(RenderError::draw)?;
         let panels = body.split_evenly((self.plot.metrics.len(), self.plot.axes.len()));

@@ -5,8 +5,9 @@
 use herd_core::Vec2;
 use herd_render::synthetic::synthetic_recording;
 use herd_render::{
-    RenderError, ReplayOptions, RunRecording, render_errors_png, render_errors_svg, render_path_svg,
-    render_replay_html, render_snapshots_png, render_snapshots_svg, render_virtual_svg, write_run_outputs,
+    ERRORS_PNG, ERRORS_SVG, FigureSelection, REPLAY_HTML, RenderError, ReplayOptions, RunRecording, SNAPSHOTS_PNG,
+    SNAPSHOTS_SVG, VIRTUAL_SVG, render_errors_png, render_errors_svg, render_path_svg, render_replay_html,
+    render_run_files, render_snapshots_png, render_snapshots_svg, render_virtual_svg,
 };
 
 /// Checks that tags nest properly (a rough XML well-formedness check: no DTD, no CDATA) and
@@ -205,27 +206,42 @@ fn replay_of_800_frames_and_2000_followers_stays_small() {
 }
 
 #[test]
-fn write_run_outputs_writes_every_file() {
+fn render_run_files_lists_every_selected_file_in_order() {
     let rec = synthetic_recording(20, 0.1, 5);
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let files = write_run_outputs(&rec, &out, &ReplayOptions::default()).unwrap();
-    let names: Vec<_> = files.iter().map(|f| f.file_name().unwrap().to_string_lossy().into_owned()).collect();
-    assert_eq!(names, ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html"]);
-    for f in &files {
-        assert!(std::fs::metadata(f).unwrap().len() > 1000, "{}", f.display());
+    let names = |sel: FigureSelection| -> Vec<&'static str> {
+        render_run_files(&rec, &sel).unwrap().iter().map(|f| f.name).collect()
+    };
+    let all = FigureSelection::default();
+    assert_eq!(names(all), [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, VIRTUAL_SVG, REPLAY_HTML]);
+    assert_eq!(
+        names(all),
+        ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html"]
+    );
+    for f in render_run_files(&rec, &all).unwrap() {
+        assert!(f.bytes.len() > 1000, "{}", f.name);
     }
-    // Without metrics and virtual snapshot only the others are written.
-    let mut bare = rec.clone();
-    bare.metrics.clear();
-    bare.final_virtual = None;
-    let files = write_run_outputs(&bare, &dir.path().join("bare"), &ReplayOptions::default()).unwrap();
-    assert_eq!(files.len(), 3);
-    // An unwritable target names the path.
-    let blocker = dir.path().join("file");
-    std::fs::write(&blocker, "x").unwrap();
-    let err = write_run_outputs(&rec, &blocker.join("sub"), &ReplayOptions::default()).unwrap_err();
-    assert!(matches!(err, RenderError::Io { .. }) && err.to_string().contains("file"), "{err}");
+    // Each file is the bytes of its renderer.
+    let files = render_run_files(&rec, &all).unwrap();
+    assert_eq!(files[0].bytes, render_snapshots_svg(&rec).unwrap().into_bytes());
+    assert_eq!(files[3].bytes, render_errors_png(&rec).unwrap());
+    assert_eq!(files[5].bytes, render_replay_html(&rec, &ReplayOptions::default()).unwrap().into_bytes());
+    // The selection and the recording decide what is rendered.
+    assert_eq!(
+        names(FigureSelection { virtual_view: false, ..all }),
+        [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, REPLAY_HTML]
+    );
+    assert_eq!(names(FigureSelection { figures: false, ..all }), [REPLAY_HTML]);
+    assert!(names(FigureSelection { figures: false, replay: None, ..all }).is_empty());
+    let mut no_virtual = rec.clone();
+    no_virtual.final_virtual = None;
+    assert_eq!(render_run_files(&no_virtual, &all).unwrap().len(), 5);
+    let mut no_frames = rec.clone();
+    no_frames.frames.clear();
+    assert!(render_run_files(&no_frames, &all).unwrap().is_empty());
+    // A figure that cannot be rendered is an error, not a missing file.
+    let mut no_metrics = rec.clone();
+    no_metrics.metrics.clear();
+    assert!(matches!(render_run_files(&no_metrics, &all), Err(RenderError::NoMetrics { .. })));
 }
 
 fn all_outputs(rec: &RunRecording) -> Vec<Result<usize, RenderError>> {

@@ -54,7 +54,7 @@ pub fn run_plan(scenario: &LoadedScenario, out_dir: &Path) -> Result<PlanReport,
     ensure_dir(out_dir)?;
     let csv = out_dir.join("path.csv");
     write_path_csv(planned.trajectory.path(), &csv)?;
-    let svg = out_dir.join("path.svg");
+    let svg = out_dir.join(herd_render::PATH_SVG);
     let drawing = herd_render::render_path_svg(&scene(scenario, planned.trajectory.path()), &planned.grid_path)
         .map_err(|e| SimError::Render(e.to_string()))?;
     write_atomic(&svg, drawing.as_bytes())?;

@@ -14,7 +14,7 @@ use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{InvalidKey, LeaderDomain, ReferenceTrajectory, Vec2, World};
 use herd_followers::{Coverage, FollowerError};
 use herd_leaders::{LeaderError, LeaderNetwork};
-use herd_render::{MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot};
+use herd_render::{FigureSelection, MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -329,7 +329,12 @@ pub fn run_scenario(
     write_atomic(&scenario_toml, scenario.resolved_toml().as_bytes())?;
     files.push(scenario_toml);
     if let Some(recording) = rec.recording.as_ref() {
-        files.extend(write_figures(recording, out_dir, cfg.output.figures, cfg.output.replay, coverage.is_some())?);
+        let selection = FigureSelection {
+            figures: cfg.output.figures,
+            virtual_view: coverage.is_some(),
+            replay: cfg.output.replay.then(ReplayOptions::default),
+        };
+        files.extend(write_figures(recording, out_dir, &selection)?);
     }
     let summary_json = out_dir.join("summary.json");
     let mut text = serde_json::to_string_pretty(&summary).expect("summary serialises");
@@ -452,32 +457,14 @@ fn summarise(rows: &[MetricsSample], tally: &Tally, with_followers: bool) -> Sum
 fn write_figures(
     recording: &RunRecording,
     out_dir: &Path,
-    figures: bool,
-    replay: bool,
-    with_followers: bool,
+    selection: &FigureSelection,
 ) -> Result<Vec<PathBuf>, SimError> {
-    let render = |e: herd_render::RenderError| SimError::Render(e.to_string());
+    let rendered = herd_render::render_run_files(recording, selection).map_err(|e| SimError::Render(e.to_string()))?;
     let mut files = vec![];
-    let mut put = |name: &str, bytes: &[u8]| -> Result<(), SimError> {
-        let p = out_dir.join(name);
-        write_atomic(&p, bytes)?;
+    for file in rendered {
+        let p = out_dir.join(file.name);
+        write_atomic(&p, &file.bytes)?;
         files.push(p);
-        Ok(())
-    };
-    if figures && !recording.frames.is_empty() {
-        put("snapshots.svg", herd_render::render_snapshots_svg(recording).map_err(render)?.as_bytes())?;
-        put("snapshots.png", &herd_render::render_snapshots_png(recording).map_err(render)?)?;
-        put("errors.svg", herd_render::render_errors_svg(recording).map_err(render)?.as_bytes())?;
-        put("errors.png", &herd_render::render_errors_png(recording).map_err(render)?)?;
-        if with_followers && recording.final_virtual.is_some() {
-            put("virtual.svg", herd_render::render_virtual_svg(recording).map_err(render)?.as_bytes())?;
-        }
-    }
-    if replay && !recording.frames.is_empty() {
-        put(
-            "replay.html",
-            herd_render::render_replay_html(recording, &ReplayOptions::default()).map_err(render)?.as_bytes(),
-        )?;
     }
     Ok(files)
 }
