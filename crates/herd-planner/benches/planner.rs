@@ -1,13 +1,16 @@
 //! Criterion benches for layer 1: grid search on a large random grid, and the full planner
 //! pipeline on the paper-like scenario. See `benches/README.md` for how to run and read them.
 
+#[path = "../src/test_util.rs"]
+mod test_util;
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{PathPlanner, PlanningProblem, Vec2};
-use herd_planner::test_util::{PaperCase, paper};
 use herd_planner::{Cell, OccupancyGrid, PlannerConfig, PotentialFieldPlanner, astar, dijkstra, plan_reference};
 use rand::Rng;
 use std::hint::black_box;
+use test_util::{PaperCase, paper};
 
 /// 1000 × 1000 cells, 20 % blocked at random (seed 7), corners kept free.
 fn random_grid() -> OccupancyGrid {

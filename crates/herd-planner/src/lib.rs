@@ -55,8 +55,12 @@ pub mod potential;
 pub mod registry;
 pub mod search;
 pub mod smooth;
-#[cfg(any(test, feature = "test-util"))]
-pub mod test_util;
+// Test fixtures: a module of the unit tests here, and included by the bench with
+// `#[path = "../src/test_util.rs"]` (it names this crate `herd_planner` to compile in both).
+#[cfg(test)]
+extern crate self as herd_planner;
+#[cfg(test)]
+mod test_util;
 
 pub use config::{PlannerConfig, PotentialFieldConfig};
 pub use grid::{Cell, MAX_GRID_CELLS, OccupancyGrid, inflation_radius};

@@ -1,8 +1,10 @@
-//! Test fixtures shared by the unit tests and the benches (feature `test-util`): the paper
-//! scenario's planning problem and small world builders. Not part of the stable API.
+//! Test fixtures shared by the unit tests and the benches: the paper scenario's planning
+//! problem and small world builders. Not part of the public API: the unit tests compile it as
+//! a module, the bench includes it with `#[path = "../src/test_util.rs"]`.
+#![allow(dead_code)]
 
-use crate::PlannerConfig;
 use herd_core::{GoalConfig, Obstacle, ObstacleShape, StartConfig, Vec2, World, WorldConfig};
+use herd_planner::PlannerConfig;
 
 /// `Vec2::new(x, y)`.
 pub fn v(x: f64, y: f64) -> Vec2 {

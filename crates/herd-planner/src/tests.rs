@@ -260,7 +260,7 @@ struct Straight {
     name: String,
 }
 
-impl herd_core::PathPlanner for Straight {
+impl PathPlanner for Straight {
     fn kind(&self) -> &str {
         &self.name
     }

@@ -8,7 +8,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use herd_render::{FigureSelection, PATH_SVG, render_path_svg, render_run_files, synthetic::synthetic_recording};
+#[path = "../src/synthetic.rs"]
+mod synthetic;
+
+use herd_render::{FigureSelection, PATH_SVG, render_path_svg, render_run_files};
+use synthetic::synthetic_recording;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

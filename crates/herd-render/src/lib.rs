@@ -59,8 +59,13 @@ mod outputs;
 mod plot;
 mod replay;
 pub mod sweep;
-#[cfg(any(test, feature = "test-util"))]
-pub mod synthetic;
+// The synthetic recording of the tests: compiled into the unit tests here, and into the
+// integration tests and the example with `#[path = "../src/synthetic.rs"] mod synthetic;`
+// (it names this crate `herd_render` so that the same file compiles in both places).
+#[cfg(test)]
+extern crate self as herd_render;
+#[cfg(test)]
+mod synthetic;
 
 pub use error::{RenderError, SweepDataError};
 pub use figures::{

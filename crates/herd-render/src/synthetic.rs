@@ -2,10 +2,14 @@
 //! ladder that follows a sine-shaped path between obstacles while its followers settle onto
 //! a grid of the virtual rectangle. It is not a simulation (no dynamics): it only exercises
 //! every renderer with plausible data.
+//!
+//! Not part of the public API: the unit tests of this crate compile it as a module, the
+//! integration tests and the example include it with `#[path = "../src/synthetic.rs"]`.
+#![allow(dead_code)]
 
 use herd_core::{Aabb2, Obstacle, ObstacleShape, Vec2, World, geom::right_normal};
 
-use crate::model::{MetricsSample, RunRecording, Scene, VirtualSnapshot};
+use herd_render::{MetricsSample, RunRecording, Scene, VirtualSnapshot};
 
 /// Leaders of the synthetic ladder.
 const LEADERS: usize = 10;

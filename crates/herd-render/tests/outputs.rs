@@ -2,13 +2,16 @@
 //! elements, the right snapshot times, PNGs with rendered text, a self-contained replay, and
 //! errors (never panics) on empty or degenerate recordings.
 
+#[path = "../src/synthetic.rs"]
+mod synthetic;
+
 use herd_core::Vec2;
-use herd_render::synthetic::synthetic_recording;
 use herd_render::{
     ERRORS_PNG, ERRORS_SVG, FigureSelection, REPLAY_HTML, RenderError, ReplayOptions, RunRecording, SNAPSHOTS_PNG,
     SNAPSHOTS_SVG, VIRTUAL_SVG, render_errors_png, render_errors_svg, render_path_svg, render_replay_html,
     render_run_files, render_snapshots_png, render_snapshots_svg, render_virtual_svg,
 };
+use synthetic::synthetic_recording;
 
 /// Checks that tags nest properly (a rough XML well-formedness check: no DTD, no CDATA) and
 /// returns the number of opening tags per element name, in name order.

@@ -9,7 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use herd_render::{ReplayOptions, render_replay_html, synthetic::synthetic_recording};
+#[path = "../src/synthetic.rs"]
+mod synthetic;
+
+use herd_render::{ReplayOptions, render_replay_html};
+use synthetic::synthetic_recording;
 
 /// Debian's chromium; `HERD_RENDER_CHROMIUM` may point elsewhere.
 fn chromium_path() -> PathBuf {
