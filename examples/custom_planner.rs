@@ -12,26 +12,42 @@
 use herd_core::{PathPlanner, PlanError, PlanningProblem, Vec2};
 use herd_sim::{Simulation, load_scenario};
 use std::process::ExitCode;
+use std::sync::Arc;
+
+/// Why the straight segment cannot be used.
+#[derive(Debug)]
+struct TooClose {
+    distance_m: f64,
+    clearance_m: f64,
+}
+
+impl std::fmt::Display for TooClose {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the straight segment from start to goal passes {:.3} m from an obstacle, closer than planner.clearance_m = \
+             {} m",
+            self.distance_m, self.clearance_m
+        )
+    }
+}
+
+impl std::error::Error for TooClose {}
 
 /// The straight segment from start to goal.
 #[derive(Debug)]
 struct StraightLine;
 
 impl PathPlanner for StraightLine {
-    fn kind(&self) -> &'static str {
+    fn kind(&self) -> &str {
         "straight-line"
     }
 
     fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
         let distance_m = problem.world.segment_distance(problem.start, problem.goal);
         if distance_m < problem.clearance_m {
-            return Err(PlanError::Unreachable {
-                clearance_m: problem.clearance_m,
-                detail: format!(
-                    "the straight segment from start to goal passes {distance_m:.3} m from an obstacle, closer than \
-                     planner.clearance_m"
-                ),
-            });
+            let source = TooClose { distance_m, clearance_m: problem.clearance_m };
+            return Err(PlanError::Planner { kind: self.kind().to_owned(), source: Arc::new(source) });
         }
         Ok(vec![problem.start, problem.goal])
     }

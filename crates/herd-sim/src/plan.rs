@@ -6,7 +6,8 @@ use crate::output::{ensure_dir, write_atomic, write_atomic_with};
 use crate::sink::names;
 use crate::{LoadedScenario, SimError};
 use herd_core::{PathPlanner, ReferencePath};
-use herd_planner::{PlannedReference, plan_reference};
+use herd_planner::PlannerRegistry;
+use herd_planner::{PlannedReference, plan_reference_in, plan_reference_with};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
@@ -14,12 +15,16 @@ use std::path::{Path, PathBuf};
 pub const PATH_CSV_SPACING_M: f64 = 0.05;
 
 /// Plans the scenario's reference path: with `planner` when given, else with the planner
-/// registered under `planner.kind`; then the shared shortcut, smoothing and time law.
-pub fn plan(scenario: &LoadedScenario, planner: Option<&dyn PathPlanner>) -> Result<PlannedReference, SimError> {
+/// `planners` has under `planner.kind`; then the shared shortcut, smoothing and time law.
+pub fn plan(
+    scenario: &LoadedScenario,
+    planner: Option<&dyn PathPlanner>,
+    planners: &PlannerRegistry,
+) -> Result<PlannedReference, SimError> {
     let (cfg, world, start, goal) = (&scenario.config.planner, &scenario.world, scenario.start.position, scenario.goal);
     Ok(match planner {
         Some(p) => plan_reference_with(p, cfg, world, start, goal)?,
-        None => plan_reference(cfg, world, start, goal)?,
+        None => plan_reference_in(planners, cfg, world, start, goal)?,
     })
 }
 
@@ -56,7 +61,7 @@ pub struct PlanReport {
 
 /// `herd plan`: plans and writes `path.csv` and `path.svg` into `out_dir`.
 pub fn run_plan(scenario: &LoadedScenario, out_dir: &Path) -> Result<PlanReport, SimError> {
-    let planned = plan(scenario, None)?;
+    let planned = plan(scenario, None, &PlannerRegistry::default())?;
     ensure_dir(out_dir)?;
     let csv = out_dir.join(names::PATH_CSV);
     write_atomic_with(&csv, |w| write_path_csv(planned.trajectory.path(), w))?;
@@ -64,23 +69,4 @@ pub fn run_plan(scenario: &LoadedScenario, out_dir: &Path) -> Result<PlanReport,
     let drawing = herd_render::render_path_svg(&scene(scenario, planned.trajectory.path()), &planned.grid_path)?;
     write_atomic(&svg, drawing.as_bytes())?;
     Ok(PlanReport { planned, files: vec![csv, svg] })
-}
-
-// TEMP until herd-planner has it.
-fn plan_reference_with(
-    planner: &dyn PathPlanner,
-    cfg: &herd_planner::PlannerConfig,
-    world: &herd_core::World,
-    start: herd_core::Vec2,
-    goal: herd_core::Vec2,
-) -> Result<PlannedReference, herd_core::PlanError> {
-    let problem = herd_core::PlanningProblem { world, start, goal, clearance_m: cfg.clearance_m };
-    let grid_path = planner.plan(&problem)?;
-    let smoothed = herd_planner::smooth(cfg, world, &grid_path)?;
-    Ok(PlannedReference {
-        grid_path,
-        waypoints: smoothed.waypoints,
-        trajectory: herd_core::ReferenceTrajectory::new(smoothed.path, cfg.speed_mps, cfg.ramp_time_s),
-        min_clearance_m: smoothed.min_clearance_m,
-    })
 }

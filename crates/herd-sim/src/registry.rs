@@ -7,10 +7,13 @@
 //! `followers.law = "<the name>"` then selects it, in a scenario file or a sweep.
 
 use herd_followers::LawRegistry;
+use herd_planner::PlannerRegistry;
 
 /// The registries a run resolves names with.
 #[derive(Clone, Debug, Default)]
 pub struct Registries {
+    /// Path planners by `planner.kind`.
+    pub planners: PlannerRegistry,
     /// Coverage laws by `followers.law`.
     pub laws: LawRegistry,
 }

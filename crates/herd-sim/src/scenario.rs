@@ -243,7 +243,7 @@ impl Scenario {
         let world = self.world.build().map_err(|e| e.within("world"))?;
         let start = self.start.pose().map_err(|e| e.within("start"))?;
         let goal = self.goal.point().map_err(|e| e.within("goal"))?;
-        self.planner.validate().map_err(|e| e.within("planner"))?;
+        self.planner.validate_with(&registries.planners).map_err(|e| e.within("planner"))?;
         self.leaders.validate().map_err(|e| e.within("leaders"))?;
         self.followers.validate_with(&registries.laws).map_err(|e| e.within("followers"))?;
         self.sim.validate().map_err(|e| e.within("sim"))?;

@@ -136,7 +136,7 @@ impl SimulationBuilder {
     pub fn build(self) -> Result<Simulation, SimError> {
         let SimulationBuilder { mut scenario, mode, planner, world, law, model, registries, out_dir, sinks: extra } =
             self;
-        let planned = plan(&scenario, planner.as_deref())?;
+        let planned = plan(&scenario, planner.as_deref(), &registries.planners)?;
         if let Some(p) = &planner {
             scenario.config.planner.kind = p.kind().to_owned();
         }
@@ -591,20 +591,23 @@ fn to_steps(period_s: f64, dt_s: f64) -> u64 {
     ((period_s / dt_s).round() as u64).max(1)
 }
 
-fn leader_error(e: LeaderError) -> SimError {
+/// The scenario key a leader error at start-up blames, when it is a property of the scenario
+/// (a time step above the stability limit, a bad `[leaders]` value, a rejected initial state).
+pub(crate) fn leader_start_key(e: &LeaderError) -> Option<InvalidKey> {
     match e {
-        LeaderError::TimeStepTooLarge { dt_s, limit_s } => SimError::Invalid(InvalidKey::new(
-            "sim.dt_s",
-            format!(
-                "{dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
-                 (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
-            ),
-        )),
-        LeaderError::Config(k) => SimError::Invalid(k.within("leaders")),
+        LeaderError::TimeStepTooLarge { .. } => Some(InvalidKey::new("sim.dt_s", e.to_string())),
+        LeaderError::Config(k) => Some(k.clone().within("leaders")),
         LeaderError::NonConvexMesh { .. } => {
-            SimError::Invalid(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))
+            Some(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))
         }
-        other => SimError::Leaders(other),
+        _ => None,
+    }
+}
+
+fn leader_error(e: LeaderError) -> SimError {
+    match leader_start_key(&e) {
+        Some(key) => SimError::Invalid(key),
+        None => SimError::Leaders(e),
     }
 }
 

@@ -196,7 +196,7 @@ fn a_failing_sink_stops_the_run_with_its_name() {
 struct Detour;
 
 impl PathPlanner for Detour {
-    fn kind(&self) -> &'static str {
+    fn kind(&self) -> &str {
         "detour"
     }
     fn plan(&self, problem: &PlanningProblem<'_>) -> Result<Vec<Vec2>, PlanError> {
@@ -361,4 +361,19 @@ fn a_callers_law_and_model_replace_the_scenarios() {
     assert_eq!(sim.leader_positions(), plain.leader_positions());
     let speed = |s: &Simulation| s.follower_velocities().iter().map(|v| v.norm()).sum::<f64>();
     assert!(speed(&sim) < 0.2 * speed(&plain), "{} vs {}", speed(&sim), speed(&plain));
+}
+
+#[test]
+fn a_planner_registered_at_run_time_is_selected_by_planner_kind() {
+    let text = SCENARIO.replace("kind = \"a-star\"", "kind = \"detour\"");
+    let err = parse_scenario(&text, Path::new("api.toml")).unwrap_err();
+    assert_eq!(err.key(), Some("planner.kind"), "{err}");
+    assert!(err.to_string().contains("\"detour\""), "{err}");
+    let mut registries = herd_sim::Registries::default();
+    registries
+        .planners
+        .register("detour", |_: &herd_planner::PlannerConfig| Ok(Box::new(Detour) as Box<dyn PathPlanner>));
+    let loaded = herd_sim::parse_scenario_with(&text, Path::new("api.toml"), &registries).unwrap();
+    let sim = Simulation::builder(loaded).registries(registries).build().unwrap();
+    assert_eq!(sim.planned().grid_path[1], Vec2::new(5.0, -2.0), "the registered planner planned");
 }

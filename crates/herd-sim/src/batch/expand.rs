@@ -13,8 +13,9 @@ use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
 use crate::registry::Registries;
 use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with};
+use crate::simulation::leader_start_key;
 use herd_core::rng::{Stream, seeded_stream};
-use herd_leaders::{LeaderError, LeaderNetwork};
+use herd_leaders::LeaderNetwork;
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::hash_map::{DefaultHasher, Entry};
@@ -441,24 +442,10 @@ fn check_leaders(s: &LoadedScenario) -> Result<(), (String, String)> {
     let cfg = &s.config;
     let built = LeaderNetwork::new(&cfg.leaders, s.start, &mut seeded_stream(cfg.sim.seed, Stream::LeaderInit))
         .and_then(|n| n.check_time_step(cfg.sim.dt_s));
-    match built {
-        Ok(()) => Ok(()),
-        Err(LeaderError::TimeStepTooLarge { dt_s, limit_s }) => Err((
-            "sim.dt_s".into(),
-            format!(
-                "sim.dt_s = {dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
-                 (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
-            ),
-        )),
-        Err(LeaderError::Config(k)) => {
-            let k = k.within("leaders");
-            Err((k.key, k.message))
-        }
-        Err(e @ LeaderError::NonConvexMesh { .. }) => {
-            Err(("leaders.init_perturbation_m".into(), format!("initial state rejected: {e}")))
-        }
+    match built.as_ref().err().and_then(leader_start_key) {
+        Some(k) => Err((k.key, k.message)),
         // Anything else is a property of the run, recorded when it runs.
-        Err(_) => Ok(()),
+        None => Ok(()),
     }
 }
 

@@ -1,10 +1,10 @@
 //! The figures and the replay: frames are kept in a [`RunRecording`] and drawn by
 //! `herd-render` when the run ends.
 
-use super::{Frame, RunEnd, RunStart, Sink, SinkError, names};
+use super::{Frame, RunEnd, RunStart, Sink, SinkError};
 use crate::output::write_atomic;
 use crate::plan::scene;
-use herd_render::{MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot};
+use herd_render::{FigureSelection, MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot, render_run_files};
 use std::path::{Path, PathBuf};
 
 /// Frames reserved up front at most (the recording grows beyond this as needed).
@@ -71,27 +71,16 @@ impl Sink for FigureSink {
                 cells: (0..c.len()).map(|i| c.cell_virtual(i).to_vec()).collect(),
             });
         }
-        let mut files = Vec::new();
-        let mut put = |name: &str, bytes: &[u8]| -> Result<(), SinkError> {
-            let p = self.dir.join(name);
-            write_atomic(&p, bytes)?;
-            files.push(p);
-            Ok(())
+        let selection = FigureSelection {
+            figures: self.figures,
+            virtual_view: recording.follower_count > 0,
+            replay: self.replay.then(ReplayOptions::default),
         };
-        if recording.frames.is_empty() {
-            return Ok(files);
-        }
-        if self.figures {
-            put(names::SNAPSHOTS_SVG, herd_render::render_snapshots_svg(recording)?.as_bytes())?;
-            put(names::SNAPSHOTS_PNG, &herd_render::render_snapshots_png(recording)?)?;
-            put(names::ERRORS_SVG, herd_render::render_errors_svg(recording)?.as_bytes())?;
-            put(names::ERRORS_PNG, &herd_render::render_errors_png(recording)?)?;
-            if recording.follower_count > 0 && recording.final_virtual.is_some() {
-                put(names::VIRTUAL_SVG, herd_render::render_virtual_svg(recording)?.as_bytes())?;
-            }
-        }
-        if self.replay {
-            put(names::REPLAY_HTML, herd_render::render_replay_html(recording, &ReplayOptions::default())?.as_bytes())?;
+        let mut files = Vec::new();
+        for file in render_run_files(recording, &selection)? {
+            let path = self.dir.join(file.name);
+            write_atomic(&path, &file.bytes)?;
+            files.push(path);
         }
         Ok(files)
     }

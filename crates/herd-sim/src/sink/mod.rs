@@ -38,24 +38,13 @@ pub mod names {
     pub const METRICS_CSV: &str = "metrics.csv";
     /// The smoothed reference path.
     pub const PATH_CSV: &str = "path.csv";
-    /// The planned path drawn over the world (`herd plan`).
-    pub const PATH_SVG: &str = "path.svg";
     /// The resolved scenario, every default filled in.
     pub const SCENARIO_TOML: &str = "scenario.toml";
     /// The outcome and aggregate metrics; written last.
     pub const SUMMARY_JSON: &str = "summary.json";
-    /// The paper's Fig. 3.
-    pub const SNAPSHOTS_SVG: &str = "snapshots.svg";
-    /// The paper's Fig. 3 as PNG.
-    pub const SNAPSHOTS_PNG: &str = "snapshots.png";
-    /// The paper's Fig. 4.
-    pub const ERRORS_SVG: &str = "errors.svg";
-    /// The paper's Fig. 4 as PNG.
-    pub const ERRORS_PNG: &str = "errors.png";
-    /// The followers' Voronoi cells in the virtual rectangle at the end.
-    pub const VIRTUAL_SVG: &str = "virtual.svg";
-    /// The animated replay.
-    pub const REPLAY_HTML: &str = "replay.html";
+    /// The figures and the replay: `path.svg` (`herd plan`), `snapshots.svg/png`,
+    /// `errors.svg/png`, `virtual.svg`, `replay.html` (named where they are drawn).
+    pub use herd_render::{ERRORS_PNG, ERRORS_SVG, PATH_SVG, REPLAY_HTML, SNAPSHOTS_PNG, SNAPSHOTS_SVG, VIRTUAL_SVG};
 }
 
 /// What a sink may fail with (any error; the simulation names the sink in its message).
