@@ -25,9 +25,7 @@ fn same_scenario_and_seed_give_byte_identical_outputs() {
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     run(&scenario, &a);
     run(&scenario, &b);
-    let mut names: Vec<String> =
-        std::fs::read_dir(&a).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    names.sort();
+    let names = common::output_names(&a);
     for expected in [
         "errors.png",
         "errors.svg",

@@ -36,6 +36,9 @@ fn collect(dir: &Path, base: &Path, out: &mut BTreeMap<String, String>) {
         if rel.ends_with(".toml") && !rel.ends_with("scenario.toml") {
             continue; // the inputs this test wrote
         }
+        if path.file_name().is_some_and(|n| n.to_string_lossy().starts_with(".herd.")) {
+            continue; // the folder locks (they name the process that wrote the folder)
+        }
         let sum = Sha256::digest(common::without_wall_time(&rel, &std::fs::read(&path).unwrap()));
         out.insert(rel, sum.iter().map(|b| format!("{b:02x}")).collect());
     }

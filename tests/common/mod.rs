@@ -5,6 +5,7 @@
 /// `"wall_time_s": <number>` becomes `"wall_time_s": 0` in `summary.json` and `batch.json`,
 /// and the last column (`wall_time_s`) of every line of `batch.csv` is dropped. Every other
 /// file is returned unchanged.
+#[allow(dead_code)] // not every test binary that includes this module compares outputs
 pub fn without_wall_time(file_name: &str, bytes: &[u8]) -> Vec<u8> {
     const KEY: &str = "\"wall_time_s\": ";
     let text = || String::from_utf8(bytes.to_vec()).expect("a text output");
@@ -34,4 +35,16 @@ pub fn without_wall_time(file_name: &str, bytes: &[u8]) -> Vec<u8> {
     } else {
         bytes.to_vec()
     }
+}
+
+/// The sorted names of the files in an output folder, without the folder locks (`.herd.*`).
+#[allow(dead_code)] // not every test binary that includes this module lists folders
+pub fn output_names(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with(".herd."))
+        .collect();
+    names.sort();
+    names
 }

@@ -2,7 +2,7 @@
 //! (or a caller's), write `path.csv`, and `herd plan` (`path.csv` and `path.svg` alone).
 
 use crate::format::shortest;
-use crate::output::{ensure_dir, write_atomic, write_atomic_with};
+use crate::output::{FolderLock, ensure_dir, write_atomic, write_atomic_with};
 use crate::sink::names;
 use crate::{LoadedScenario, SimError};
 use herd_core::{PathPlanner, ReferencePath};
@@ -63,6 +63,7 @@ pub struct PlanReport {
 pub fn run_plan(scenario: &LoadedScenario, out_dir: &Path) -> Result<PlanReport, SimError> {
     let planned = plan(scenario, None, &PlannerRegistry::default())?;
     ensure_dir(out_dir)?;
+    let _lock = FolderLock::acquire(out_dir)?;
     let csv = out_dir.join(names::PATH_CSV);
     write_atomic_with(&csv, |w| write_path_csv(planned.trajectory.path(), w))?;
     let svg = out_dir.join(names::PATH_SVG);

@@ -28,7 +28,7 @@
 
 use crate::metrics::{MetricsRow, MetricsTally};
 use crate::outcome::{Divergence, Outcome};
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{FolderLock, clear_run_outputs, ensure_dir, write_atomic};
 use crate::plan::plan;
 use crate::registry::Registries;
 use crate::run::{RunMode, RunObserver, RunReport};
@@ -161,8 +161,12 @@ impl SimulationBuilder {
             RunMode::LeadersOnly => None,
         };
         let mut sinks = Vec::new();
+        let mut lock = None;
         if let Some(dir) = &out_dir {
             ensure_dir(dir)?;
+            // One writer per folder; then the previous run's outputs go, summary.json first.
+            lock = Some(FolderLock::acquire(dir)?);
+            clear_run_outputs(dir, names::SUMMARY_JSON, names::RUN_FILES)?;
             sinks = standard_sinks(&scenario, mode, dir);
         }
         sinks.extend(extra);
@@ -180,6 +184,7 @@ impl SimulationBuilder {
             coverage,
             sinks,
             out_dir,
+            _lock: lock,
             dt_s,
             max_steps,
             record_every,
@@ -230,6 +235,8 @@ pub struct Simulation {
     coverage: Option<Coverage>,
     sinks: Vec<Box<dyn Sink>>,
     out_dir: Option<PathBuf>,
+    /// Held while the run writes into `out_dir`.
+    _lock: Option<FolderLock>,
     dt_s: f64,
     max_steps: u64,
     record_every: u64,

@@ -132,11 +132,7 @@ fn batch_member_alone_gives_the_same_bytes_and_the_batch_files_are_deterministic
     let loaded = load_scenario(&member_dir.join("scenario.toml")).unwrap();
     assert_eq!(loaded.config, member.scenario.config);
     run_scenario(&loaded, &alone, herd_sim::RunMode::Full, &mut ()).unwrap();
-    let mut names: Vec<String> = std::fs::read_dir(&member_dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
+    let names = common::output_names(&member_dir);
     assert_eq!(names, ["followers.csv", "leaders.csv", "metrics.csv", "path.csv", "scenario.toml", "summary.json"]);
     for name in &names {
         let (a, b) = (read(&member_dir.join(name)), read(&alone.join(name)));

@@ -6,7 +6,7 @@
 use super::execute::{RunOutcome, read_outcome, run_dir};
 use super::{BatchError, BatchPlan, BatchReport};
 use crate::format::shortest;
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{FolderLock, ensure_dir, write_atomic};
 use crate::summary::{RunSummary, SummaryMetrics};
 use herd_render::sweep::{SweepAxis, SweepPlot, SweepPoint, render_sweep_svg};
 use serde::Serialize;
@@ -177,6 +177,12 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
 /// status `missing` and are listed in the report; the caller decides whether that is an error.
 pub fn merge_batch(plan: &BatchPlan, out_dir: &Path) -> Result<BatchReport, BatchError> {
     ensure_dir(out_dir)?;
+    let _lock = FolderLock::acquire(out_dir)?;
+    assemble(plan, out_dir)
+}
+
+/// [`merge_batch`] by a caller that holds the batch folder's lock.
+pub(crate) fn assemble(plan: &BatchPlan, out_dir: &Path) -> Result<BatchReport, BatchError> {
     let outcomes: Vec<RunOutcome> = plan.runs.iter().map(|r| read_outcome(&run_dir(out_dir, &r.id), &r.id)).collect();
     let mut report = BatchReport { total: plan.runs.len(), ..Default::default() };
     for (run, o) in plan.runs.iter().zip(&outcomes) {

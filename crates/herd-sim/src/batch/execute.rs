@@ -6,10 +6,9 @@
 //! failing run is recorded in `failure.json` and never stops the batch. Progress goes to a
 //! [`BatchObserver`].
 
-use super::assemble::merge_batch;
 use super::shard::Shard;
 use super::{BatchError, BatchPlan, BatchReport, BatchRun};
-use crate::output::{ensure_dir, write_atomic};
+use crate::output::{FolderLock, ensure_dir, write_atomic};
 use crate::registry::Registries;
 use crate::summary::RunSummary;
 use crate::{SimError, Simulation};
@@ -98,7 +97,7 @@ impl RunOutcome {
 pub struct BatchOptions {
     /// Worker threads; 0 = all cores.
     pub jobs: usize,
-    /// Run only this slice, and do not assemble the batch files (see [`merge_batch`]).
+    /// Run only this slice, and do not assemble the batch files (see [`crate::merge_batch`]).
     pub shard: Option<Shard>,
     /// The planners and laws the runs' names resolve to (those the batch was loaded with,
     /// [`crate::batch::load_batch_with`]).
@@ -170,6 +169,11 @@ pub fn run_batch(
     observer: &dyn BatchObserver,
 ) -> Result<BatchReport, BatchError> {
     ensure_dir(&out_dir.join("runs"))?;
+    // One writer per batch folder; the shards of one batch may run at once, each shard once.
+    let _lock = match options.shard {
+        None => FolderLock::acquire(out_dir)?,
+        Some(s) => FolderLock::acquire_named(out_dir, &format!(".herd.shard-{}-of-{}.lock", s.index, s.count))?,
+    };
     let selected: Vec<&BatchRun> = plan.selected(options.shard).collect();
     let todo: Vec<&BatchRun> = selected
         .iter()
@@ -190,7 +194,7 @@ pub fn run_batch(
         });
     });
     let mut report = match options.shard {
-        None => merge_batch(plan, out_dir)?,
+        None => super::assemble::assemble(plan, out_dir)?,
         Some(_) => {
             let mut r = BatchReport { total: selected.len(), ..Default::default() };
             for run in &selected {

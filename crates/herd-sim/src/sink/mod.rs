@@ -45,6 +45,26 @@ pub mod names {
     /// The figures and the replay: `path.svg` (`herd plan`), `snapshots.svg/png`,
     /// `errors.svg/png`, `virtual.svg`, `replay.html` (named where they are drawn).
     pub use herd_render::{ERRORS_PNG, ERRORS_SVG, PATH_SVG, REPLAY_HTML, SNAPSHOTS_PNG, SNAPSHOTS_SVG, VIRTUAL_SVG};
+    /// A batch run that failed: its error (written by `herd batch` instead of a summary).
+    pub const FAILURE_JSON: &str = "failure.json";
+
+    /// Every file this program writes into a run folder except `summary.json`: what a new run
+    /// removes from its folder before it starts (after `summary.json`).
+    pub const RUN_FILES: &[&str] = &[
+        LEADERS_CSV,
+        FOLLOWERS_CSV,
+        METRICS_CSV,
+        PATH_CSV,
+        PATH_SVG,
+        SCENARIO_TOML,
+        SNAPSHOTS_SVG,
+        SNAPSHOTS_PNG,
+        ERRORS_SVG,
+        ERRORS_PNG,
+        VIRTUAL_SVG,
+        REPLAY_HTML,
+        FAILURE_JSON,
+    ];
 }
 
 /// What a sink may fail with (any error; the simulation names the sink in its message).
