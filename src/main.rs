@@ -91,12 +91,15 @@ enum Command {
     Batch(BatchArgs),
 }
 
+/// The most parallel runs `herd batch -j` accepts.
+const MAX_JOBS: u32 = 1024;
+
 #[derive(Debug, clap::Args)]
 struct BatchArgs {
     /// Batch file (TOML).
     batch: PathBuf,
     /// Parallel runs (default: all cores).
-    #[arg(short = 'j', long = "jobs", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(short = 'j', long = "jobs", value_parser = clap::value_parser!(u32).range(1..=MAX_JOBS as i64))]
     jobs: Option<u32>,
     /// Output folder (default: out/<batch name>/).
     #[arg(short = 'o', long = "out")]
@@ -109,6 +112,12 @@ struct BatchArgs {
     /// shards; fails if any run is missing.
     #[arg(long, conflicts_with = "shard")]
     merge: bool,
+}
+
+/// `x` as a person writes it: `1e308`, not 309 digits.
+fn short(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) { format!("{x:e}") } else { format!("{x}") }
 }
 
 /// Peak resident memory of this process so far (VmHWM), MiB; None where /proc is absent.
@@ -124,8 +133,11 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
     loaded.config.output.figures = false;
     loaded.config.output.replay = false;
     if let Some(t) = t_max_s {
-        anyhow::ensure!(t.is_finite() && t > 0.0, "--t-max-s must be a positive number, got {t}");
+        // The override goes through the scenario's own validation (sim.t_max_s, its step count).
         loaded.config.sim.t_max_s = t;
+        loaded.config.validate().map_err(|e| {
+            anyhow::Error::new(SimError::Invalid(e)).context(format!("{}: --t-max-s {}", scenario.display(), short(t)))
+        })?;
     }
     let name = loaded.config.name.clone();
     let dir = std::env::temp_dir().join(format!("herd-bench-{}-{name}", std::process::id()));
@@ -346,6 +358,10 @@ impl herd_sim::batch::BatchObserver for BatchProgress {
             }
             self.failed.fetch_add(1, Ordering::Relaxed) + 1
         } else {
+            if self.bar.is_none() {
+                // Not a terminal (a cluster log): one line per finished run.
+                eprintln!("run {} (#{}) {}", run.id, run.index + 1, outcome.status());
+            }
             self.failed.load(Ordering::Relaxed)
         };
         if let Some(bar) = &self.bar {

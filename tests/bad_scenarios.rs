@@ -120,3 +120,42 @@ fn unreachable_goal_fails_with_exit_1_and_leaves_no_files() {
         assert!(!out_dir.join("path.csv").exists() && !out_dir.join("path.svg").exists());
     }
 }
+
+/// Values that used to crash, hang or pass unnoticed are clear errors with exit status 2.
+#[test]
+fn hostile_values_are_clear_errors_with_exit_code_2() {
+    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml");
+    let paper = paper.to_str().unwrap();
+    let cases: [(&[&str], &[&str]); 3] = [
+        (&["bench", paper, "--t-max-s", "nan"], &["--t-max-s NaN", "key `sim.t_max_s`", "finite"]),
+        (&["bench", paper, "--t-max-s", "1e308"], &["--t-max-s 1e308", "key `sim.dt_s`", "too many"]),
+        (&["batch", "scenarios/batches/gain-sweep.toml", "-j", "100000"], &["--jobs", "1..=1024"]),
+    ];
+    for (args, fragments) in cases {
+        let out = herd(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "herd {args:?}: {stderr}");
+        for f in fragments {
+            assert!(stderr.contains(f), "herd {args:?}: {f:?} missing from {stderr}");
+        }
+        assert!(stderr.len() < 400, "herd {args:?}: a long message: {stderr}");
+    }
+    // An input that never ends is refused after a bounded read.
+    #[cfg(unix)]
+    {
+        let out = herd(&["check", "/dev/zero"]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("/dev/zero") && stderr.contains("larger than 16 MiB"), "{stderr}");
+    }
+    // A mass that overflows the stability analysis names the key instead of running.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("tiny-mass.toml");
+    let text = "[world]\nbounds = [[-2.0, -3.0], [12.0, 3.0]]\n[start]\nposition = [0.0, 0.0]\n[goal]\n\
+                position = [10.0, 0.0]\n[leaders]\nmass_kg = 1e-308\n";
+    std::fs::write(&file, text).unwrap();
+    let out = herd(&["run", file.to_str().unwrap(), "-o", dir.path().join("out").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("key `leaders.mass_kg`") && stderr.contains("stability limit"), "{stderr}");
+}

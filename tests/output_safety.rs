@@ -88,13 +88,17 @@ fn a_second_batch_on_a_batch_folder_fails_at_once() {
     let dir = out.to_str().unwrap();
     let batch = root().join("scenarios/batches/gain-sweep.toml");
     let batch = batch.to_str().unwrap();
-    let mut first = spawn(&["batch", batch, "-j", "1", "-o", dir]);
+    let first = spawn(&["batch", batch, "-j", "1", "-o", dir]);
     wait_for_lock(&out, &first);
     let second = herd(&["batch", batch, "-j", "1", "-o", dir]);
     assert_eq!(second.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&second.stderr);
     assert!(stderr.contains(&format!("pid {}", first.id())), "{stderr}");
-    assert!(first.wait().unwrap().success());
+    let first = first.wait_with_output().unwrap();
+    assert!(first.status.success());
+    // stderr is not a terminal: one line per finished run (cluster logs).
+    let log = String::from_utf8_lossy(&first.stderr);
+    assert_eq!(log.lines().filter(|l| l.starts_with("run ") && l.ends_with(" goal_reached")).count(), 30, "{log}");
     let csv = std::fs::read_to_string(out.join("batch.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 30, "every run of the batch, once");
     assert!(!csv.contains(",missing,") && !csv.contains(",failed,"), "{csv}");

@@ -20,6 +20,16 @@ pub enum LeaderError {
         /// The stability limit, seconds (see [`crate::stability`]).
         limit_s: f64,
     },
+    /// The stability analysis of the network gave no usable limit (NaN or ≤ 0): the
+    /// parameters overflow or underflow (e.g. `mass_kg = 1e-308`).
+    #[error(
+        "the stability limit of this leader network is not a finite positive number ({limit_s} s): \
+         leaders.mass_kg, leaders.stiffness or leaders.damping is out of range"
+    )]
+    StabilityUndefined {
+        /// What the analysis gave, seconds.
+        limit_s: f64,
+    },
     /// `dt_s` is not a finite, strictly positive number.
     #[error("time step dt_s must be finite and > 0, got {dt_s}")]
     InvalidTimeStep {

@@ -161,6 +161,9 @@ impl LeaderNetwork {
             return Err(LeaderError::InvalidTimeStep { dt_s });
         }
         let limit_s = self.stability_limit_s();
+        if !(limit_s.is_finite() && limit_s > 0.0) {
+            return Err(LeaderError::StabilityUndefined { limit_s });
+        }
         if dt_s > limit_s {
             return Err(LeaderError::TimeStepTooLarge { dt_s, limit_s });
         }

@@ -286,6 +286,24 @@ impl Scenario {
     }
 }
 
+/// The largest scenario or batch file read, bytes (real ones are a few kB; this keeps
+/// `/dev/zero` or a wrong path to a large file from filling the memory).
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// Reads a text input file of at most [`MAX_INPUT_BYTES`].
+pub(crate) fn read_input(path: &Path) -> std::io::Result<String> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(path)?.take(MAX_INPUT_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_INPUT_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} MiB, which no scenario or batch file is", MAX_INPUT_BYTES >> 20),
+        ));
+    }
+    Ok(text)
+}
+
 /// Reads, parses, resolves and validates a scenario file (built-in planners and laws).
 pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
     load_scenario_with(path, &Registries::default())
@@ -293,7 +311,7 @@ pub fn load_scenario(path: &Path) -> Result<LoadedScenario, ScenarioError> {
 
 /// [`load_scenario`] accepting the planner kinds and coverage laws of `registries`.
 pub fn load_scenario_with(path: &Path, registries: &Registries) -> Result<LoadedScenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
+    let text = read_input(path).map_err(|source| ScenarioError::Read { path: path.to_owned(), source })?;
     parse_scenario_with(&text, path, registries)
 }
 

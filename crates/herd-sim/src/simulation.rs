@@ -603,6 +603,7 @@ fn to_steps(period_s: f64, dt_s: f64) -> u64 {
 pub(crate) fn leader_start_key(e: &LeaderError) -> Option<InvalidKey> {
     match e {
         LeaderError::TimeStepTooLarge { .. } => Some(InvalidKey::new("sim.dt_s", e.to_string())),
+        LeaderError::StabilityUndefined { .. } => Some(InvalidKey::new("leaders.mass_kg", e.to_string())),
         LeaderError::Config(k) => Some(k.clone().within("leaders")),
         LeaderError::NonConvexMesh { .. } => {
             Some(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))

@@ -12,7 +12,7 @@ use super::{BatchError, BatchPlan, BatchRun, SweepKey};
 use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
 use crate::registry::Registries;
-use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with};
+use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with, read_input};
 use crate::simulation::leader_start_key;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_leaders::LeaderNetwork;
@@ -21,7 +21,6 @@ use sha2::{Digest, Sha256};
 use std::collections::hash_map::{DefaultHasher, Entry};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
-use std::fs;
 use std::hash::{Hash, Hasher};
 use std::path::Path;
 use toml::Value;
@@ -53,7 +52,7 @@ pub fn load_batch(path: &Path) -> Result<BatchPlan, BatchError> {
 /// [`load_batch`] accepting the planner kinds and coverage laws of `registries` (run the
 /// batch with the same registries in [`crate::BatchOptions`]).
 pub fn load_batch_with(path: &Path, registries: &Registries) -> Result<BatchPlan, BatchError> {
-    let text = fs::read_to_string(path).map_err(|e| {
+    let text = read_input(path).map_err(|e| {
         BatchError::Input(ScenarioError::Parse {
             location: Location { path: path.to_owned(), line_col: None },
             key: None,
@@ -247,7 +246,7 @@ impl BatchFile<'_> {
     fn base_table(&self, toml: &BatchToml) -> Result<toml::Table, BatchError> {
         let base = KeyPath::key("base");
         let base_path = self.path.parent().unwrap_or(Path::new("")).join(&toml.base);
-        let base_text = fs::read_to_string(&base_path)
+        let base_text = read_input(&base_path)
             .map_err(|e| self.err(&base, "base", format!("cannot read base scenario {}: {e}", base_path.display())))?;
         let scenario = parse_scenario_with(&base_text, &base_path, self.registries)
             .map_err(|e| self.err(&base, "base", format!("base scenario is invalid: {e}")))?;
