@@ -144,8 +144,8 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
     let mut rtfs = vec![];
     let mut walls = vec![];
     for i in 0..repeat.max(1) {
-        let report = in_pool(|| run_scenario(&loaded, &dir, RunMode::Full, &mut ()))
-            .with_context(|| format!("{}", scenario.display()))?;
+        let report =
+            in_pool(|| run_scenario(&loaded, &dir, RunMode::Full, &mut ())).map_err(|e| located(&loaded, e))?;
         let s = &report.summary;
         let rtf = s.sim_time_s / s.wall_time_s.max(1e-9);
         outln!(
@@ -272,6 +272,9 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { scenario } => {
             let loaded = load_scenario(&scenario)?;
+            // The same start-up as `herd run`: plan, build both layers (stability limit, initial
+            // state), evaluate t = 0; no step, no output.
+            in_pool(|| herd_sim::Simulation::new(loaded.clone())).map_err(|e| located(&loaded, e))?;
             out!("{}", loaded.resolved_toml());
             Ok(())
         }
@@ -314,11 +317,19 @@ fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: 
     loaded.config.output.replay &= !no_replay;
     let dir = out.unwrap_or_else(|| loaded.default_run_dir());
     let mut progress = Progress::new(loaded.config.sim.t_max_s);
-    let report = in_pool(|| run_scenario(&loaded, &dir, mode, &mut progress))
-        .with_context(|| format!("{}", scenario.display()))?;
+    let report = in_pool(|| run_scenario(&loaded, &dir, mode, &mut progress)).map_err(|e| located(&loaded, e))?;
     drop(progress);
     print_summary(&report, &dir);
     Ok(())
+}
+
+/// A run's error: a value the scenario set that a layer rejected at start-up is located in the
+/// scenario file (file:line:column, key; exit status 2); anything else names the file.
+fn located(loaded: &herd_sim::LoadedScenario, e: SimError) -> anyhow::Error {
+    match e {
+        SimError::Invalid(key) => anyhow::Error::new(loaded.invalid(key)),
+        other => anyhow::Error::new(other).context(loaded.origin.display().to_string()),
+    }
 }
 
 /// A batch error as an anyhow error; an invalid batch file keeps its `ScenarioError` in the

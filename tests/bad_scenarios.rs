@@ -159,3 +159,44 @@ fn hostile_values_are_clear_errors_with_exit_code_2() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("key `leaders.mass_kg`") && stderr.contains("stability limit"), "{stderr}");
 }
+
+/// `herd check` runs the start-up of `herd run` (one code path): what `herd run` would reject
+/// before its first step, `herd check` rejects, with the file, line and column of the key.
+#[test]
+fn check_rejects_what_run_rejects_at_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = "[world]\nbounds = [[-2.0, -3.0], [12.0, 3.0]]\n[start]\nposition = [0.0, 0.0]\n[goal]\n\
+                position = [10.0, 0.0]\n";
+    let cases: [(&str, &[&str]); 4] = [
+        // A time step far above the stability limit of a very stiff ladder (short number).
+        ("[leaders]\nstiffness = 1e9\n", &["key `sim.dt_s`", "stability limit 2.689e-5 s"]),
+        // A stability analysis that overflows, located at its line.
+        ("[leaders]\nmass_kg = 1e-308\n", &[":8:1: key `leaders.mass_kg`", "stability limit"]),
+        // Names that cannot name a folder on any file system.
+        ("name = \"a\\u0000b\"\n", &["key `name`", "control"]),
+        ("name = \"\\u001b[31mred\"\n", &["key `name`", "control"]),
+    ];
+    for (i, (extra, fragments)) in cases.iter().enumerate() {
+        let file = dir.path().join(format!("case{i}.toml"));
+        let text = if extra.starts_with("name") { format!("{extra}{base}") } else { format!("{base}{extra}") };
+        std::fs::write(&file, text).unwrap();
+        for cmd in ["check", "run"] {
+            let out_dir = dir.path().join(format!("out{i}"));
+            let out = herd(
+                &[cmd, file.to_str().unwrap(), "-o", out_dir.to_str().unwrap()][..if cmd == "check" { 2 } else { 4 }],
+            );
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "herd {cmd} case {i}: {stderr}");
+            for f in *fragments {
+                assert!(stderr.contains(f), "herd {cmd} case {i}: {f:?} missing from {stderr}");
+            }
+            assert!(!out_dir.join("summary.json").exists());
+        }
+    }
+    let long = format!("name = \"{}\"\n{base}", "x".repeat(300));
+    let file = dir.path().join("long.toml");
+    std::fs::write(&file, long).unwrap();
+    let out = herd(&["check", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("key `name`"));
+}

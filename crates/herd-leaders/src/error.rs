@@ -2,6 +2,21 @@
 
 use herd_core::InvalidKey;
 
+/// A number as a message prints it: 4 decimals from 1e-3 on, 4 significant digits below
+/// (`0.0391`, `3.906e-5`), never 300 digits.
+struct Short(f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-3..1e6).contains(&a) {
+            write!(f, "{:.4}", self.0)
+        } else {
+            write!(f, "{:.3e}", self.0)
+        }
+    }
+}
+
 /// What can go wrong building or stepping a [`crate::LeaderNetwork`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LeaderError {
@@ -11,8 +26,9 @@ pub enum LeaderError {
     /// `dt_s` is above the linear stability limit of the chosen integrator. The message is
     /// complete for a user: the caller only names the key that set `dt_s`.
     #[error(
-        "{dt_s} s is above the stability limit {limit_s:.4} s of this leader network and integrator \
-         (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)"
+        "{dt_s} s is above the stability limit {} s of this leader network and integrator \
+         (see leaders.stiffness, leaders.damping, leaders.mass_kg, leaders.integrator)",
+        Short(*limit_s)
     )]
     TimeStepTooLarge {
         /// The requested step, seconds.

@@ -214,8 +214,16 @@ impl fmt::Display for Location {
 /// Whether `name` can name a folder of its own inside another (a run's, a batch's): not
 /// empty, no `/` or `\`, not `.` or `..`.
 pub(crate) fn is_folder_name(name: &str) -> bool {
-    !(name.is_empty() || name.contains(['/', '\\']) || name == "." || name == "..")
+    !(name.is_empty()
+        || name.len() > MAX_NAME_BYTES
+        || name.contains(['/', '\\'])
+        || name.chars().any(char::is_control)
+        || name == "."
+        || name == "..")
 }
+
+/// The longest run or batch name, bytes (file systems allow 255 for a folder name).
+pub const MAX_NAME_BYTES: usize = 200;
 
 impl Scenario {
     /// Fills every default in one place: the name from the file stem, obstacle rotations.
@@ -238,7 +246,14 @@ impl Scenario {
     /// `followers.law`).
     pub fn validate_with(&self, registries: &Registries) -> Result<(World, Pose2, Vec2), InvalidKey> {
         if !is_folder_name(&self.name) {
-            return Err(InvalidKey::new("name", format!("{:?} cannot name a run folder", self.name)));
+            return Err(InvalidKey::new(
+                "name",
+                format!(
+                    "{:?} cannot name a run folder (1 to {MAX_NAME_BYTES} bytes, no '/', '\\' or control \
+                     characters, not '.' or '..')",
+                    self.name
+                ),
+            ));
         }
         let world = self.world.build().map_err(|e| e.within("world"))?;
         let start = self.start.pose().map_err(|e| e.within("start"))?;
@@ -340,6 +355,17 @@ pub fn parse_scenario_with(
 }
 
 impl LoadedScenario {
+    /// A validation error found after loading (e.g. by a layer at the start of a run) as a
+    /// [`ScenarioError`] located in the scenario file: file, line and column of `key` (or of
+    /// its nearest ancestor in the file), when the file can be read again.
+    pub fn invalid(&self, key: InvalidKey) -> ScenarioError {
+        let location = match read_input(&self.origin) {
+            Ok(text) => DocIndex::new(&text).locate(&self.origin, &KeyPath::from_document_key(&key.key)),
+            Err(_) => Location { path: self.origin.clone(), line_col: None },
+        };
+        ScenarioError::Invalid { location, key: key.key, message: key.message }
+    }
+
     /// The resolved scenario as TOML, every default filled in.
     pub fn resolved_toml(&self) -> String {
         toml::to_string(&self.config).expect("a validated scenario always serialises")
