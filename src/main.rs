@@ -38,7 +38,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Validate a scenario and print it with every default filled in.
+    /// Validate a scenario as `herd run` starts it (plan, stability limit, initial state,
+    /// t = 0) and print it with every default filled in.
     Check {
         /// Scenario file (TOML).
         scenario: PathBuf,
