@@ -31,6 +31,7 @@ const CASES: &[(&str, &[&str])] = &[
     ("every_not_multiple.toml", &["every_not_multiple.toml:12:1", "key `output.every_s`", "multiple of sim.dt_s"]),
     ("negative_dt.toml", &["negative_dt.toml:12:1", "key `sim.dt_s`", "must be > 0, got -0.001"]),
     ("bad_syntax.toml", &["bad_syntax.toml:1:"]),
+    ("extra_array_element.toml", &["extra_array_element.toml:4:", "key `start.position`", "2 numbers"]),
     ("empty.toml", &["empty.toml", "missing field `world`"]),
 ];
 

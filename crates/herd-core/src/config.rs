@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct WorldConfig {
     /// `[min corner, max corner]`, metres. Required.
+    #[serde(deserialize_with = "crate::exact::corners")]
     pub bounds: [[f64; 2]; 2],
     /// `[[world.obstacles]]`, default none.
     #[serde(default)]
@@ -42,19 +43,19 @@ pub struct ObstacleConfig {
     /// `circle | rectangle | polygon`.
     pub shape: ShapeKind,
     /// Centre (circle, rectangle).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pair")]
     pub center: Option<[f64; 2]>,
     /// Radius (circle), metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Half width and half height (rectangle), metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pair")]
     pub half_extents: Option<[f64; 2]>,
     /// Rotation (rectangle), degrees counter-clockwise; default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_deg: Option<f64>,
     /// Vertices (polygon), convex, clockwise or counter-clockwise.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pairs")]
     pub points: Option<Vec<[f64; 2]>>,
 }
 
@@ -178,6 +179,7 @@ impl WorldConfig {
 #[serde(deny_unknown_fields)]
 pub struct StartConfig {
     /// Head centre at t = 0, metres. Required.
+    #[serde(deserialize_with = "crate::exact::pair")]
     pub position: [f64; 2],
     /// Initial travel direction, degrees counter-clockwise from +x; default 0.
     #[serde(default)]
@@ -198,6 +200,7 @@ impl StartConfig {
 #[serde(deny_unknown_fields)]
 pub struct GoalConfig {
     /// Goal point, metres. Required.
+    #[serde(deserialize_with = "crate::exact::pair")]
     pub position: [f64; 2],
     /// Arrival radius for the head centre, metres; default 0.5.
     #[serde(default = "GoalConfig::default_radius")]

@@ -47,6 +47,7 @@
 pub mod config;
 pub mod domain;
 pub mod error;
+pub mod exact;
 pub mod geom;
 pub mod planner;
 pub mod reference;

@@ -53,6 +53,7 @@ pub enum DensityKind {
 #[serde(deny_unknown_fields)]
 pub struct GaussianComponentConfig {
     /// Mean `[u, v]` in the virtual rectangle, metres.
+    #[serde(deserialize_with = "herd_core::exact::pair")]
     pub mean: [f64; 2],
     /// Standard deviation, metres (> 0).
     pub sigma: f64,
@@ -93,7 +94,7 @@ pub struct FollowersConfig {
     #[serde(default)]
     pub init: InitKind,
     /// World-frame positions, required exactly when `init = "explicit"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "herd_core::exact::opt_pairs")]
     pub positions: Option<Vec<[f64; 2]>>,
     /// Coverage law: the name a [`crate::CoverageLaw`] is registered under in a
     /// [`crate::LawRegistry`]. The built-ins are `lloyd`, `tvd-d1` (default), `tvd-c` and
