@@ -115,12 +115,6 @@ struct BatchArgs {
     merge: bool,
 }
 
-/// `x` as a person writes it: `1e308`, not 309 digits.
-fn short(x: f64) -> String {
-    let a = x.abs();
-    if a != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) { format!("{x:e}") } else { format!("{x}") }
-}
-
 /// Peak resident memory of this process so far (VmHWM), MiB; None where /proc is absent.
 fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -137,7 +131,11 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
         // The override goes through the scenario's own validation (sim.t_max_s, its step count).
         loaded.config.sim.t_max_s = t;
         loaded.config.validate().map_err(|e| {
-            anyhow::Error::new(SimError::Invalid(e)).context(format!("{}: --t-max-s {}", scenario.display(), short(t)))
+            anyhow::Error::new(SimError::Invalid(e)).context(format!(
+                "{}: --t-max-s {}",
+                scenario.display(),
+                herd_core::error::Short(t)
+            ))
         })?;
     }
     let name = loaded.config.name.clone();

@@ -44,6 +44,30 @@ impl fmt::Display for InvalidKey {
     }
 }
 
+/// A number as a message prints it: at most 4 decimals from 1e-3 to 1e6 and 4 significant
+/// digits outside, trailing zeros trimmed (`0.0391`, `5`, `2.689e-5`, `1e308`), never the 300
+/// digits of `{}` on a huge value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Short(pub f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fn trim(s: &str) -> &str {
+            if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { s }
+        }
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-3..1e6).contains(&a) {
+            let s = format!("{:.4}", self.0);
+            let s = trim(&s);
+            f.write_str(if s == "-0" { "0" } else { s })
+        } else {
+            let s = format!("{:.3e}", self.0);
+            let (mantissa, exponent) = s.split_once('e').expect("`{:e}` has an exponent");
+            write!(f, "{}e{exponent}", trim(mantissa))
+        }
+    }
+}
+
 /// Fails with an [`InvalidKey`] unless `value` is finite.
 pub fn require_finite(key: &str, value: f64) -> Result<(), InvalidKey> {
     if value.is_finite() { Ok(()) } else { Err(InvalidKey::new(key, format!("must be a finite number, got {value}"))) }
@@ -72,6 +96,18 @@ mod tests {
         let e = InvalidKey::new("[3]", "bad").within("obstacles");
         assert_eq!(e.key, "obstacles[3]");
         assert_eq!(e.to_string(), "key `obstacles[3]`: bad");
+    }
+
+    #[test]
+    fn short_numbers_are_short() {
+        let s = |x: f64| Short(x).to_string();
+        assert_eq!(s(0.039063), "0.0391");
+        assert_eq!(s(5.0), "5");
+        assert_eq!(s(2.6894e-5), "2.689e-5");
+        assert_eq!(s(1e308), "1e308");
+        assert_eq!(s(f64::NAN), "NaN");
+        assert_eq!(s(-0.00001), "-1e-5");
+        assert_eq!(s(0.0), "0");
     }
 
     #[test]

@@ -1,21 +1,7 @@
 //! The error enum of the leader layer.
 
 use herd_core::InvalidKey;
-
-/// A number as a message prints it: 4 decimals from 1e-3 on, 4 significant digits below
-/// (`0.0391`, `3.906e-5`), never 300 digits.
-struct Short(f64);
-
-impl std::fmt::Display for Short {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = self.0.abs();
-        if a == 0.0 || !a.is_finite() || (1e-3..1e6).contains(&a) {
-            write!(f, "{:.4}", self.0)
-        } else {
-            write!(f, "{:.3e}", self.0)
-        }
-    }
-}
+use herd_core::error::Short;
 
 /// What can go wrong building or stepping a [`crate::LeaderNetwork`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

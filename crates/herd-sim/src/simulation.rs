@@ -185,6 +185,7 @@ impl SimulationBuilder {
             sinks,
             out_dir,
             _lock: lock,
+            t_text: String::with_capacity(24),
             dt_s,
             max_steps,
             record_every,
@@ -237,6 +238,8 @@ pub struct Simulation {
     out_dir: Option<PathBuf>,
     /// Held while the run writes into `out_dir`.
     _lock: Option<FolderLock>,
+    /// The record time as CSV text (a buffer reused at every record).
+    t_text: String,
     dt_s: f64,
     max_steps: u64,
     record_every: u64,
@@ -386,7 +389,9 @@ impl Simulation {
     /// Evaluates the metrics at record time `j · every_s` and hands the frame to every sink.
     fn record(&mut self, j: u64) -> Result<(), SimError> {
         let t_s = j as f64 * self.scenario.config.output.every_s;
-        let t_text = crate::format::fixed(t_s, crate::format::TIME_DECIMALS);
+        let mut t_text = std::mem::take(&mut self.t_text);
+        t_text.clear();
+        crate::format::push_fixed(&mut t_text, t_s, crate::format::TIME_DECIMALS);
         let world = self.world.world();
         let positions = self.network.positions();
         let tracking_error_m = self.planned.trajectory.path().nearest(self.network.head_center()).1;
@@ -429,10 +434,11 @@ impl Simulation {
             reference: &reference,
             metrics: &row,
         };
-        for sink in &mut self.sinks {
-            sink.record(&frame).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })?;
-        }
-        Ok(())
+        let recorded = self.sinks.iter_mut().try_for_each(|sink| {
+            sink.record(&frame).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })
+        });
+        self.t_text = t_text;
+        recorded
     }
 
     /// Ends the run's outputs: evaluates the followers at the final state, finishes every
