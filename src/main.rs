@@ -9,7 +9,7 @@ use clap::{Parser, Subcommand};
 use herd_sim::{RunMode, RunObserver, RunReport, ScenarioError, SimError, load_scenario, run_scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// `println!` that never panics: a closed stdout (e.g. `herd run … | head`) ends the output
@@ -216,7 +216,7 @@ impl Drop for Progress {
     }
 }
 
-fn print_summary(report: &RunReport, dir: &std::path::Path) {
+fn print_summary(report: &RunReport, dir: &Path) {
     let s = &report.summary;
     let m = &s.metrics;
     let opt = |x: Option<f64>| x.map_or_else(|| "-".to_owned(), |v| format!("{v:.4}"));
@@ -273,7 +273,8 @@ fn run(cli: Cli) -> Result<()> {
             let loaded = load_scenario(&scenario)?;
             // The same start-up as `herd run`: plan, build both layers (stability limit, initial
             // state), evaluate t = 0; no step, no output.
-            in_pool(|| herd_sim::Simulation::new(loaded.clone())).map_err(|e| located(&loaded, e))?;
+            in_pool(|| herd_sim::Simulation::builder(loaded.clone()).estimate_outputs(true).build())
+                .map_err(|e| located(&loaded, e))?;
             out!("{}", loaded.resolved_toml());
             Ok(())
         }
@@ -344,10 +345,14 @@ fn batch_error(e: herd_sim::BatchError) -> anyhow::Error {
 struct BatchProgress {
     bar: Option<ProgressBar>,
     failed: std::sync::atomic::AtomicUsize,
+    /// Runs complete: found on disk at the start, then each finished run (read by the
+    /// Ctrl-C handler).
+    complete: std::sync::Arc<std::sync::atomic::AtomicUsize>,
 }
 
 impl herd_sim::batch::BatchObserver for BatchProgress {
     fn start(&self, to_run: usize, already_done: usize) {
+        self.complete.store(already_done, std::sync::atomic::Ordering::Relaxed);
         if already_done > 0 {
             outln!("{already_done} runs already complete, {to_run} to run");
         }
@@ -360,6 +365,7 @@ impl herd_sim::batch::BatchObserver for BatchProgress {
 
     fn finished(&self, run: &herd_sim::batch::BatchRun, outcome: &herd_sim::batch::RunOutcome) {
         use std::sync::atomic::Ordering;
+        self.complete.fetch_add(1, Ordering::Relaxed);
         let failed = if let herd_sim::batch::RunOutcome::Failed(f) = outcome {
             let msg = format!("run {} (#{}) failed: {}", run.id, run.index + 1, f.error);
             match &self.bar {
@@ -381,15 +387,41 @@ impl herd_sim::batch::BatchObserver for BatchProgress {
     }
 }
 
+/// Ctrl-C (SIGINT, also SIGTERM) during a batch: clear the bar, say how many runs are
+/// complete and that running the same command again resumes, exit 130. Runs in flight
+/// stay incomplete (no `summary.json`) and are redone by the rerun.
+fn on_interrupt(progress: &BatchProgress, selected: usize, batch: &Path, out: &Path, shard: Option<herd_sim::Shard>) {
+    let complete = progress.complete.clone();
+    let bar = progress.bar.clone();
+    let shard = shard.map_or_else(String::new, |s| format!(" --shard {s}"));
+    let rerun = format!("herd batch {}{shard} -o {}", batch.display(), out.display());
+    let out = out.to_owned();
+    // Only one handler per process; if another is set already, the default behaviour stays.
+    let _ = ctrlc::set_handler(move || {
+        if let Some(bar) = &bar {
+            bar.finish_and_clear();
+        }
+        let done = complete.load(std::sync::atomic::Ordering::Relaxed);
+        eprintln!(
+            "interrupted: {done} of {selected} runs are complete in {}; the runs in progress were stopped and are \
+             redone by a rerun. Run `{rerun}` to resume.",
+            out.display()
+        );
+        std::process::exit(130);
+    });
+}
+
 fn batch(args: BatchArgs) -> Result<()> {
-    let plan = herd_sim::load_batch(&args.batch).map_err(batch_error)?;
+    // A shard builds and validates only its own runs; --merge needs them all.
+    let registries = herd_sim::registry::Registries::default();
+    let plan = herd_sim::load_batch_shard(&args.batch, &registries, args.shard).map_err(batch_error)?;
     let out = args.out.unwrap_or_else(|| plan.default_out_dir());
     let report = if args.merge {
         herd_sim::merge_batch(&plan, &out).map_err(batch_error)?
     } else {
         let selected = plan.selected(args.shard).count();
         let shard = args.shard.map_or_else(String::new, |s| format!(", shard {s}"));
-        outln!("batch `{}`: {} runs{shard} of {} into {}", plan.name, selected, plan.runs.len(), out.display());
+        outln!("batch `{}`: {} runs{shard} of {} into {}", plan.name, selected, plan.total, out.display());
         let progress = BatchProgress {
             bar: std::io::stderr().is_terminal().then(|| {
                 let bar = ProgressBar::new(selected as u64);
@@ -403,7 +435,9 @@ fn batch(args: BatchArgs) -> Result<()> {
                 bar
             }),
             failed: std::sync::atomic::AtomicUsize::new(0),
+            complete: std::sync::Arc::default(),
         };
+        on_interrupt(&progress, selected, &args.batch, &out, args.shard);
         let options = herd_sim::BatchOptions {
             jobs: args.jobs.map_or(0, |j| j as usize),
             shard: args.shard,

@@ -4,7 +4,7 @@
 //! `docs/scenarios.md`). Parsing is serde with `deny_unknown_fields`; [`WorldConfig::build`]
 //! validates once and returns the [`World`], naming the key of any problem.
 
-use crate::error::{InvalidKey, require_finite, require_positive};
+use crate::error::{InvalidKey, Short, require_coordinate, require_finite, require_length};
 use crate::geom::{Aabb2, Vec2};
 use crate::world::{Obstacle, ObstacleShape, World, WorldError};
 use serde::{Deserialize, Serialize};
@@ -64,8 +64,8 @@ fn vec2(a: [f64; 2]) -> Vec2 {
 }
 
 fn finite2(key: &str, a: [f64; 2]) -> Result<Vec2, InvalidKey> {
-    require_finite(&format!("{key}[0]"), a[0])?;
-    require_finite(&format!("{key}[1]"), a[1])?;
+    require_coordinate(&format!("{key}[0]"), a[0])?;
+    require_coordinate(&format!("{key}[1]"), a[1])?;
     Ok(vec2(a))
 }
 
@@ -109,14 +109,14 @@ impl ObstacleConfig {
             ShapeKind::Circle => {
                 let center = finite2("center", self.center.ok_or_else(|| need("center"))?)?;
                 let radius = self.radius.ok_or_else(|| need("radius"))?;
-                require_positive("radius", radius)?;
+                require_length("radius", radius)?;
                 Ok(ObstacleShape::Circle { center, radius })
             }
             ShapeKind::Rectangle => {
                 let center = finite2("center", self.center.ok_or_else(|| need("center"))?)?;
                 let half = self.half_extents.ok_or_else(|| need("half_extents"))?;
-                require_positive("half_extents[0]", half[0])?;
-                require_positive("half_extents[1]", half[1])?;
+                require_length("half_extents[0]", half[0])?;
+                require_length("half_extents[1]", half[1])?;
                 let rotation_deg = self.rotation_deg.unwrap_or(0.0);
                 require_finite("rotation_deg", rotation_deg)?;
                 Ok(ObstacleShape::Rectangle {
@@ -153,7 +153,10 @@ impl WorldConfig {
                 "bounds",
                 format!(
                     "min corner [{}, {}] must be below and left of max corner [{}, {}]",
-                    min.x, min.y, max.x, max.y
+                    Short(min.x),
+                    Short(min.y),
+                    Short(max.x),
+                    Short(max.y)
                 ),
             ));
         }
@@ -218,7 +221,7 @@ impl GoalConfig {
     /// Validated goal point. Key paths are relative to `[goal]`.
     pub fn point(&self) -> Result<Vec2, InvalidKey> {
         let p = finite2("position", self.position)?;
-        require_positive("radius", self.radius)?;
+        require_length("radius", self.radius)?;
         Ok(p)
     }
 }

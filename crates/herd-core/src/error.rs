@@ -70,19 +70,52 @@ impl fmt::Display for Short {
 
 /// Fails with an [`InvalidKey`] unless `value` is finite.
 pub fn require_finite(key: &str, value: f64) -> Result<(), InvalidKey> {
-    if value.is_finite() { Ok(()) } else { Err(InvalidKey::new(key, format!("must be a finite number, got {value}"))) }
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be a finite number, got {}", Short(value))))
+    }
 }
 
 /// Fails unless `value` is finite and strictly positive.
 pub fn require_positive(key: &str, value: f64) -> Result<(), InvalidKey> {
     require_finite(key, value)?;
-    if value > 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be > 0, got {value}"))) }
+    if value > 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be > 0, got {}", Short(value)))) }
+}
+
+/// The largest magnitude of a coordinate or a length in a scenario, metres. Beyond it the
+/// rounding of `f64` (about 1e-10 m at 1e6 m) starts to show in the metre-scale geometry of
+/// the ladder and the meshes (a world offset by 1e9 m makes every mesh degenerate).
+pub const MAX_COORDINATE_M: f64 = 1e6;
+
+/// Fails unless `value` is finite and within ±[`MAX_COORDINATE_M`].
+pub fn require_coordinate(key: &str, value: f64) -> Result<(), InvalidKey> {
+    require_finite(key, value)?;
+    if value.abs() <= MAX_COORDINATE_M {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(
+            key,
+            format!(
+                "must be within ±{} m (coordinates and lengths are limited to that so that rounding stays far \
+                 below the ladder's scale; move the scenario nearer the origin), got {}",
+                Short(MAX_COORDINATE_M),
+                Short(value)
+            ),
+        ))
+    }
+}
+
+/// Fails unless `value` is finite, strictly positive and at most [`MAX_COORDINATE_M`].
+pub fn require_length(key: &str, value: f64) -> Result<(), InvalidKey> {
+    require_positive(key, value)?;
+    require_coordinate(key, value)
 }
 
 /// Fails unless `value` is finite and not negative.
 pub fn require_non_negative(key: &str, value: f64) -> Result<(), InvalidKey> {
     require_finite(key, value)?;
-    if value >= 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be >= 0, got {value}"))) }
+    if value >= 0.0 { Ok(()) } else { Err(InvalidKey::new(key, format!("must be >= 0, got {}", Short(value)))) }
 }
 
 #[cfg(test)]

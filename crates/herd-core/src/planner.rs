@@ -1,6 +1,7 @@
 //! The layer-1 seam: a path planner turns a world, a start and a goal into a collision-free
 //! polyline. Smoothing and the time law are applied afterwards, the same for every planner.
 
+use crate::error::Short;
 use crate::geom::{Aabb2, Vec2};
 use crate::reference::SplineError;
 use crate::world::World;
@@ -46,7 +47,7 @@ pub enum Blocked {
     #[error("not a finite point")]
     NonFinite,
     /// Outside the world's bounds.
-    #[error("outside the bounds [{}, {}] × [{}, {}]", .bounds.min.x, .bounds.max.x, .bounds.min.y, .bounds.max.y)]
+    #[error("outside the bounds [{}, {}] × [{}, {}]", Short(.bounds.min.x), Short(.bounds.max.x), Short(.bounds.min.y), Short(.bounds.max.y))]
     OutsideBounds {
         /// The world's bounds.
         bounds: Aabb2,
@@ -58,7 +59,7 @@ pub enum Blocked {
         obstacle: usize,
     },
     /// Closer to an obstacle than the clearance.
-    #[error("{distance_m:.3} m from obstacle {obstacle}, closer than clearance_m = {clearance_m}")]
+    #[error("{distance_m:.3} m from obstacle {obstacle}, closer than clearance_m = {}", Short(*clearance_m))]
     TooClose {
         /// Index of the nearest obstacle in [`World::obstacles`].
         obstacle: usize,
@@ -120,13 +121,13 @@ pub enum Unreachable {
 #[non_exhaustive]
 pub enum GridError {
     /// The cell size is not finite and positive.
-    #[error("resolution_m must be finite and > 0, got {resolution_m}")]
+    #[error("resolution_m must be finite and > 0, got {}", Short(*resolution_m))]
     BadResolution {
         /// The cell size asked for, metres.
         resolution_m: f64,
     },
     /// The clearance or margin is negative or not finite.
-    #[error("clearance_m and margin_m must be finite and >= 0, got {clearance_m} and {margin_m}")]
+    #[error("clearance_m and margin_m must be finite and >= 0, got {} and {}", Short(*clearance_m), Short(*margin_m))]
     BadInflation {
         /// The clearance, metres.
         clearance_m: f64,
@@ -135,8 +136,9 @@ pub enum GridError {
     },
     /// The grid would have more cells than the planner allocates.
     #[error(
-        "a {nx}×{ny} grid ({cells:.0} cells) for a {extent_x_m} m × {extent_y_m} m world at resolution_m = \
-         {resolution_m} exceeds the limit of {max_cells} cells; use a coarser resolution"
+        "a {}×{} grid ({} cells) for a {} m × {} m world at resolution_m = {} exceeds the limit of {max_cells} \
+         cells; use a coarser resolution",
+        Short(*nx), Short(*ny), Short(*cells), Short(*extent_x_m), Short(*extent_y_m), Short(*resolution_m)
     )]
     TooLarge {
         /// Columns (a float: the count may not fit an integer).
@@ -233,7 +235,7 @@ pub enum SmoothingError {
 #[non_exhaustive]
 pub enum PlanError {
     /// The start is outside the bounds, inside an obstacle or closer than the clearance.
-    #[error("start ({x}, {y}) is not free: {reason}")]
+    #[error("start ({}, {}) is not free: {reason}", Short(*x), Short(*y))]
     StartBlocked {
         /// x, metres
         x: f64,
@@ -243,7 +245,7 @@ pub enum PlanError {
         reason: Blocked,
     },
     /// The goal is outside the bounds, inside an obstacle or closer than the clearance.
-    #[error("goal ({x}, {y}) is not free: {reason}")]
+    #[error("goal ({}, {}) is not free: {reason}", Short(*x), Short(*y))]
     GoalBlocked {
         /// x, metres
         x: f64,
@@ -253,7 +255,7 @@ pub enum PlanError {
         reason: Blocked,
     },
     /// No collision-free path exists at this clearance and resolution.
-    #[error("goal unreachable: no path keeps {clearance_m} m clearance from every obstacle ({cause})")]
+    #[error("goal unreachable: no path keeps {} m clearance from every obstacle ({cause})", Short(*clearance_m))]
     Unreachable {
         /// clearance asked for
         clearance_m: f64,

@@ -4,6 +4,7 @@
 //! (`DVec2`, `Pose2`); this module is the one boundary where the project's nalgebra [`Vec2`]
 //! is converted, so no other module or crate ever sees glam.
 
+use crate::error::Short;
 use crate::geom::{Aabb2, Vec2, cross, signed_area};
 use parry2d_f64::math::{Pose, Vector as GVec};
 use parry2d_f64::query;
@@ -23,7 +24,7 @@ fn from_glam(v: GVec) -> Vec2 {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum WorldError {
     /// `bounds` min corner is not strictly below and left of the max corner.
-    #[error("bounds must satisfy min < max in x and y, got min = ({min_x}, {min_y}), max = ({max_x}, {max_y})")]
+    #[error("bounds must satisfy min < max in x and y, got min = ({}, {}), max = ({}, {})", Short(*min_x), Short(*min_y), Short(*max_x), Short(*max_y))]
     BadBounds {
         /// min corner x
         min_x: f64,
@@ -35,7 +36,7 @@ pub enum WorldError {
         max_y: f64,
     },
     /// A circle radius or rectangle half extent that is not finite and positive.
-    #[error("{what} must be finite and > 0, got {value}")]
+    #[error("{what} must be finite and > 0, got {}", Short(*value))]
     NonPositive {
         /// which quantity
         what: &'static str,
@@ -73,7 +74,7 @@ pub enum PolygonDefect {
     #[error("degenerate")]
     Degenerate,
     /// A corner that does not turn strictly left (after orienting counter-clockwise).
-    #[error("not strictly convex at point {index} ({x}, {y})")]
+    #[error("not strictly convex at point {index} ({}, {})", Short(*x), Short(*y))]
     NotStrictlyConvex {
         /// Index of the corner, 0-based, in counter-clockwise order.
         index: usize,

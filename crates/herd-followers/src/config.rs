@@ -200,7 +200,7 @@ impl FollowersConfig {
         if self.max_speed_mps.is_nan() || self.max_speed_mps <= 0.0 {
             return Err(InvalidKey::new(
                 "max_speed_mps",
-                format!("must be > 0 (or inf for no limit), got {}", self.max_speed_mps),
+                format!("must be > 0 (or inf for no limit), got {}", herd_core::error::Short(self.max_speed_mps)),
             ));
         }
         require_positive("update_period_s", self.update_period_s)?;

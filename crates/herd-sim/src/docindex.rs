@@ -21,6 +21,8 @@ pub(crate) struct DocIndex {
     /// Position in `entries` of each path (the first, should a path appear twice).
     by_key: HashMap<KeyPath, usize>,
     line_starts: Vec<usize>,
+    /// The document, when it did not parse (to name the key of a syntax error).
+    unparsed: Option<String>,
 }
 
 impl DocIndex {
@@ -29,14 +31,16 @@ impl DocIndex {
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
         let mut entries = Vec::new();
-        if let Ok(doc) = DeTable::parse(text) {
-            walk_table(doc.get_ref(), None, &mut entries);
+        let mut unparsed = None;
+        match DeTable::parse(text) {
+            Ok(doc) => walk_table(doc.get_ref(), None, &mut entries),
+            Err(_) => unparsed = Some(text.to_owned()),
         }
         let mut by_key = HashMap::with_capacity(entries.len());
         for (i, (key, _)) in entries.iter().enumerate() {
             by_key.entry(key.clone()).or_insert(i);
         }
-        Self { entries, by_key, line_starts }
+        Self { entries, by_key, line_starts, unparsed }
     }
 
     /// 1-based line and column of a byte offset.
@@ -48,6 +52,32 @@ impl DocIndex {
     /// Span of `key`, or of its nearest existing ancestor (`a.b[2].c` → `a.b[2]` → `a.b` → `a`).
     pub(crate) fn span_of(&self, key: &KeyPath) -> Option<Range<usize>> {
         key.ancestors().find_map(|k| self.by_key.get(&k)).map(|&i| self.entries[i].1.clone())
+    }
+
+    /// Span of exactly `key` (no ancestor).
+    pub(crate) fn exact_span(&self, key: &KeyPath) -> Option<Range<usize>> {
+        self.by_key.get(key).map(|&i| self.entries[i].1.clone())
+    }
+
+    /// Where a validation error about `key` points: `key` where the file sets it; else the
+    /// first dotted key named in `message` that the file sets (a start-up error about a
+    /// default, `sim.dt_s` above the stability limit, names the keys the file did set, e.g.
+    /// `leaders.stiffness`); else `key`'s nearest ancestor. Returns the location and, when it
+    /// is another key's, that key.
+    pub(crate) fn locate_error(&self, path: &Path, key: &KeyPath, message: &str) -> (Location, Option<KeyPath>) {
+        if self.exact_span(key).is_some() {
+            return (self.locate(path, key), None);
+        }
+        let named = message
+            .split(|c: char| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '[' | ']' | '-')))
+            .map(|w| w.trim_end_matches('.'))
+            .filter(|w| w.contains('.') && w.starts_with(|c: char| c.is_ascii_lowercase()))
+            .filter_map(|w| KeyPath::parse(w).ok())
+            .find(|k| k != key && self.exact_span(k).is_some());
+        match named {
+            Some(k) => (self.locate(path, &k), Some(k)),
+            None => (self.locate(path, key), None),
+        }
     }
 
     /// The deepest key whose span contains `offset`.
@@ -68,11 +98,37 @@ impl DocIndex {
     /// of the byte it points at.
     pub(crate) fn parse_error(&self, path: &Path, e: &toml::de::Error) -> ScenarioError {
         let offset = e.span().map(|s| s.start);
+        let key = offset
+            .and_then(|o| self.key_at(o))
+            .map(KeyPath::to_string)
+            .or_else(|| e.span().and_then(|span| self.key_written_at(span)));
         ScenarioError::Parse {
             location: Location { path: path.to_owned(), line_col: offset.map(|o| self.line_col(o)) },
-            key: offset.and_then(|o| self.key_at(o)).map(KeyPath::to_string),
+            key,
             message: e.message().trim().to_owned(),
         }
+    }
+
+    /// In a document that did not parse, the dotted key written at `span` (a duplicate key,
+    /// say): the table header above it joined with the key's text.
+    fn key_written_at(&self, span: Range<usize>) -> Option<String> {
+        let text = self.unparsed.as_deref()?;
+        let written = text.get(span.clone())?.trim();
+        let bare = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"');
+        if written.is_empty() || written.len() > 200 || !written.chars().all(bare) {
+            return None;
+        }
+        let key = written.replace('"', "");
+        let header = text[..span.start]
+            .lines()
+            .rev()
+            .map(str::trim)
+            .find(|l| l.starts_with('['))
+            .map(|l| l.trim_start_matches('[').split(']').next().unwrap_or("").trim().replace('"', ""));
+        Some(match header {
+            Some(h) if !h.is_empty() => format!("{h}.{key}"),
+            _ => key,
+        })
     }
 }
 

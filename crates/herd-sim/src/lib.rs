@@ -43,6 +43,7 @@ pub mod batch;
 mod docindex;
 pub mod format;
 pub mod keypath;
+pub mod memory;
 pub mod metrics;
 pub mod outcome;
 pub mod output;
@@ -56,7 +57,8 @@ pub mod summary;
 pub mod world;
 
 pub use batch::{
-    BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, load_batch_with, merge_batch, run_batch,
+    BatchError, BatchOptions, BatchPlan, BatchReport, Shard, load_batch, load_batch_shard, load_batch_with,
+    merge_batch, run_batch,
 };
 pub use metrics::MetricsRow;
 pub use outcome::{Divergence, Outcome};
@@ -101,6 +103,9 @@ pub enum SimError {
     /// A layer rejected the scenario's values (key path absolute).
     #[error("key `{}`: {}", .0.key, .0.message)]
     Invalid(herd_core::InvalidKey),
+    /// `HERD_MEMORY_BUDGET` is set to something that is not a size.
+    #[error(transparent)]
+    Budget(#[from] memory::BudgetError),
     /// [`Simulation::step`] after the run ended.
     #[error("the run has already ended ({}) at t = {t_s} s", status.as_str())]
     Ended {

@@ -5,7 +5,7 @@ use crate::format::shortest;
 use crate::output::{FolderLock, ensure_dir, write_atomic, write_atomic_with};
 use crate::sink::names;
 use crate::{LoadedScenario, SimError};
-use herd_core::{PathPlanner, ReferencePath};
+use herd_core::{GridError, InvalidKey, PathPlanner, PlanError, ReferencePath};
 use herd_planner::PlannerRegistry;
 use herd_planner::{PlannedReference, plan_reference_in, plan_reference_with};
 use std::io::{self, Write};
@@ -22,9 +22,17 @@ pub fn plan(
     planners: &PlannerRegistry,
 ) -> Result<PlannedReference, SimError> {
     let (cfg, world, start, goal) = (&scenario.config.planner, &scenario.world, scenario.start.position, scenario.goal);
-    Ok(match planner {
-        Some(p) => plan_reference_with(p, cfg, world, start, goal)?,
-        None => plan_reference_in(planners, cfg, world, start, goal)?,
+    let planned = match planner {
+        Some(p) => plan_reference_with(p, cfg, world, start, goal),
+        None => plan_reference_in(planners, cfg, world, start, goal),
+    };
+    planned.map_err(|e| match &e {
+        // A grid that cannot be allocated is the scenario's `planner.resolution_m` (or its
+        // world's size): an input error with the key, like the memory check's.
+        PlanError::Grid(GridError::TooLarge { .. } | GridError::BadResolution { .. }) => {
+            SimError::Invalid(InvalidKey::new("planner.resolution_m", e.to_string()))
+        }
+        _ => SimError::Plan(e),
     })
 }
 

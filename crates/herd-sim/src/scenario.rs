@@ -8,7 +8,7 @@
 use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
 use crate::registry::Registries;
-use herd_core::error::require_positive;
+use herd_core::error::{Short, require_positive};
 use herd_core::{GoalConfig, InvalidKey, Pose2, StartConfig, Vec2, World, WorldConfig};
 use herd_followers::FollowersConfig;
 use herd_leaders::LeadersConfig;
@@ -50,7 +50,7 @@ impl SimConfig {
         if self.dt_s > self.t_max_s {
             return Err(InvalidKey::new(
                 "dt_s",
-                format!("{} s is longer than t_max_s = {} s", self.dt_s, self.t_max_s),
+                format!("{} s is longer than t_max_s = {} s", Short(self.dt_s), Short(self.t_max_s)),
             ));
         }
         if self.t_max_s / self.dt_s > 1e9 {
@@ -269,7 +269,10 @@ impl Scenario {
         {
             let ratio = period / dt;
             if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
-                return Err(InvalidKey::new(key, format!("{period} s must be a whole multiple of sim.dt_s = {dt} s")));
+                return Err(InvalidKey::new(
+                    key,
+                    format!("{} s must be a whole multiple of sim.dt_s = {} s", Short(period), Short(dt)),
+                ));
             }
         }
         let clearance = self.planner.clearance_m;
@@ -280,7 +283,12 @@ impl Scenario {
                     key,
                     format!(
                         "[{}, {}] is outside the world bounds [[{}, {}], [{}, {}]]",
-                        p.x, p.y, b.min.x, b.min.y, b.max.x, b.max.y
+                        Short(p.x),
+                        Short(p.y),
+                        Short(b.min.x),
+                        Short(b.min.y),
+                        Short(b.max.x),
+                        Short(b.max.y)
                     ),
                 ));
             }
@@ -291,8 +299,11 @@ impl Scenario {
                 return Err(InvalidKey::new(
                     key,
                     format!(
-                        "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {clearance} m",
-                        p.x, p.y, c.obstacle
+                        "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {} m",
+                        Short(p.x),
+                        Short(p.y),
+                        c.obstacle,
+                        Short(clearance)
                     ),
                 ));
             }
@@ -346,24 +357,57 @@ pub fn parse_scenario_with(
     let index = || DocIndex::new(text);
     let mut config: Scenario = toml::from_str(text).map_err(|e| index().parse_error(origin, &e))?;
     config.resolve(origin);
-    let (world, start, goal) = config.validate_with(registries).map_err(|e| ScenarioError::Invalid {
-        location: index().locate(origin, &KeyPath::from_document_key(&e.key)),
-        key: e.key,
-        message: e.message,
+    let (world, start, goal) = config.validate_with(registries).map_err(|InvalidKey { key, mut message }| {
+        let (location, other) = index().locate_error(origin, &KeyPath::from_document_key(&key), &message);
+        if let Some(other) = other {
+            message.push_str(&format!(" (`{key}` is not set in this file; the place shown is `{other}`)"));
+        }
+        ScenarioError::Invalid { location, key, message }
     })?;
     Ok(LoadedScenario { origin: origin.to_owned(), config, world, start, goal })
+}
+
+/// [`parse_scenario_with`] on a TOML table (a batch run: the base scenario with overrides),
+/// without writing and re-reading it as text. The errors are those of the text (the table is
+/// serialised and parsed again only to word an error).
+pub(crate) fn scenario_from_table(
+    table: &toml::Table,
+    origin: &Path,
+    registries: &Registries,
+) -> Result<LoadedScenario, ScenarioError> {
+    let from_text = || {
+        let text = toml::to_string(table).expect("a TOML table serialises");
+        parse_scenario_with(&text, origin, registries)
+    };
+    let Ok(mut config) = toml::Value::Table(table.clone()).try_into::<Scenario>() else { return from_text() };
+    config.resolve(origin);
+    match config.validate_with(registries) {
+        Ok((world, start, goal)) => Ok(LoadedScenario { origin: origin.to_owned(), config, world, start, goal }),
+        Err(_) => from_text(),
+    }
 }
 
 impl LoadedScenario {
     /// A validation error found after loading (e.g. by a layer at the start of a run) as a
     /// [`ScenarioError`] located in the scenario file: file, line and column of `key` (or of
     /// its nearest ancestor in the file), when the file can be read again.
+    ///
+    /// A key the file does not set (a default) is located at the first key named in the
+    /// message that the file does set, and the message says so.
     pub fn invalid(&self, key: InvalidKey) -> ScenarioError {
+        let InvalidKey { key, mut message } = key;
         let location = match read_input(&self.origin) {
-            Ok(text) => DocIndex::new(&text).locate(&self.origin, &KeyPath::from_document_key(&key.key)),
+            Ok(text) => {
+                let (location, other) =
+                    DocIndex::new(&text).locate_error(&self.origin, &KeyPath::from_document_key(&key), &message);
+                if let Some(other) = other {
+                    message.push_str(&format!(" (`{key}` is not set in this file; the place shown is `{other}`)"));
+                }
+                location
+            }
             Err(_) => Location { path: self.origin.clone(), line_col: None },
         };
-        ScenarioError::Invalid { location, key: key.key, message: key.message }
+        ScenarioError::Invalid { location, key, message }
     }
 
     /// The resolved scenario as TOML, every default filled in.

@@ -26,6 +26,7 @@
 //! # Ok(()) }
 //! ```
 
+use crate::memory::{MemoryEstimate, memory_budget};
 use crate::metrics::{MetricsRow, MetricsTally};
 use crate::outcome::{Divergence, Outcome};
 use crate::output::{FolderLock, clear_run_outputs, ensure_dir, write_atomic};
@@ -59,6 +60,8 @@ pub struct SimulationBuilder {
     registries: Registries,
     out_dir: Option<PathBuf>,
     sinks: Vec<Box<dyn Sink>>,
+    /// Count the output recording in the memory check even without `out_dir`.
+    estimate_outputs: bool,
 }
 
 impl std::fmt::Debug for SimulationBuilder {
@@ -128,14 +131,38 @@ impl SimulationBuilder {
         self
     }
 
+    /// Counts the recording that `herd run` keeps for the figures and the replay in the
+    /// memory check even though this simulation writes no files (what `herd check` does: it
+    /// refuses what `herd run` could not fit). Without an output folder the recording is
+    /// otherwise not counted, because it is not kept.
+    pub fn estimate_outputs(mut self, on: bool) -> Self {
+        self.estimate_outputs = on;
+        self
+    }
+
     /// Plans, builds both layers, evaluates and records t = 0.
     ///
-    /// Fails on invalid input ([`SimError::Invalid`]: a time step above the stability limit,
-    /// a rejected initial state), planning failures and outputs that cannot be opened. A
+    /// Fails on invalid input ([`SimError::Invalid`]: a run that would not fit in memory
+    /// ([`crate::memory`], checked before anything is allocated), a time step above the
+    /// stability limit, a rejected initial state), planning failures and outputs that cannot
+    /// be opened. A
     /// coverage update that fails at t = 0 is not an error: the run ends at once, diverged.
     pub fn build(self) -> Result<Simulation, SimError> {
-        let SimulationBuilder { mut scenario, mode, planner, world, law, model, registries, out_dir, sinks: extra } =
-            self;
+        let SimulationBuilder {
+            mut scenario,
+            mode,
+            planner,
+            world,
+            law,
+            model,
+            registries,
+            out_dir,
+            sinks: extra,
+            estimate_outputs,
+        } = self;
+        MemoryEstimate::for_run(&scenario, mode, out_dir.is_some() || estimate_outputs)
+            .check(memory_budget()?)
+            .map_err(SimError::Invalid)?;
         let planned = plan(&scenario, planner.as_deref(), &registries.planners)?;
         if let Some(p) = &planner {
             scenario.config.planner.kind = p.kind().to_owned();
@@ -276,6 +303,7 @@ impl Simulation {
             registries: Registries::default(),
             out_dir: None,
             sinks: Vec::new(),
+            estimate_outputs: false,
         }
     }
 

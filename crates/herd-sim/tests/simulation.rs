@@ -377,3 +377,47 @@ fn a_planner_registered_at_run_time_is_selected_by_planner_kind() {
     let sim = Simulation::builder(loaded).registries(registries).build().unwrap();
     assert_eq!(sim.planned().grid_path[1], Vec2::new(5.0, -2.0), "the registered planner planned");
 }
+
+/// A law that panics (a bug in a user's code): in a batch it is one failed run of kind
+/// `internal`, and the batch finishes with its other runs and `batch.csv`.
+#[test]
+fn a_run_that_panics_is_a_failed_run_and_the_batch_goes_on() {
+    #[derive(Debug)]
+    struct Panicky;
+    impl herd_followers::CoverageLaw for Panicky {
+        fn name(&self) -> &str {
+            "panicky"
+        }
+        fn needs_jacobian(&self) -> bool {
+            false
+        }
+        fn velocities(
+            &mut self,
+            _gain: f64,
+            _cells: &herd_followers::VoronoiCells,
+            _v: &mut [Vec2],
+        ) -> herd_followers::LawOutcome {
+            panic!("a bug in a user's law");
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("api.toml"), SCENARIO.replace("t_max_s = 6.0", "t_max_s = 0.5")).unwrap();
+    let batch = "name = \"p\"\nbase = \"api.toml\"\n[sweep]\n\"followers.law\" = [\"panicky\", \"lloyd\"]\n";
+    let path = dir.path().join("p.toml");
+    std::fs::write(&path, batch).unwrap();
+    let mut registries = herd_sim::Registries::default();
+    registries.laws.register("panicky", |_: &herd_followers::FollowersConfig| {
+        Ok(Box::new(Panicky) as Box<dyn herd_followers::CoverageLaw>)
+    });
+    let plan = herd_sim::load_batch_with(&path, &registries).unwrap();
+    let options = herd_sim::BatchOptions { jobs: 2, registries, ..Default::default() };
+    let out = dir.path().join("out");
+    let report = herd_sim::run_batch(&plan, &out, &options, &()).unwrap();
+    assert_eq!((report.ran, report.counts.get("failed").copied()), (2, Some(1)), "{report:?}");
+    let failed = herd_sim::batch::read_outcome(&herd_sim::batch::run_dir(&out, &plan.runs[0].id), &plan.runs[0].id);
+    let herd_sim::batch::RunOutcome::Failed(f) = failed else { panic!("run 0 should have failed: {failed:?}") };
+    assert_eq!(f.kind, herd_sim::batch::FailureKind::Internal);
+    assert!(f.error.contains("panicked") && f.error.contains("a bug in a user's law"), "{}", f.error);
+    let csv = std::fs::read_to_string(out.join("batch.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+}

@@ -176,6 +176,9 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
 /// every run of the batch (e.g. after all shards ran). Runs without results appear with
 /// status `missing` and are listed in the report; the caller decides whether that is an error.
 pub fn merge_batch(plan: &BatchPlan, out_dir: &Path) -> Result<BatchReport, BatchError> {
+    if let Some(loaded) = plan.shard {
+        return Err(BatchError::WrongShard { loaded, asked: "the whole batch (--merge)".to_owned() });
+    }
     ensure_dir(out_dir)?;
     let _lock = FolderLock::acquire(out_dir)?;
     assemble(plan, out_dir)

@@ -34,8 +34,8 @@ pub enum FailureKind {
     /// An output file could not be written (e.g. a full disk): retried by the next
     /// invocation, unlike every other kind.
     Output,
-    /// The simulation was driven out of order (stepped after its end, finished early): a bug
-    /// in the driver, never a property of the scenario.
+    /// The simulation was driven out of order (stepped after its end, finished early) or
+    /// panicked: a bug, never a property of the scenario.
     Internal,
 }
 
@@ -48,7 +48,7 @@ impl FailureKind {
             SimError::Render(_) => Self::Render,
             SimError::Leaders(_) => Self::Leaders,
             SimError::Followers(_) => Self::Followers,
-            SimError::Invalid(_) => Self::Invalid,
+            SimError::Invalid(_) | SimError::Budget(_) => Self::Invalid,
             SimError::Ended { .. } | SimError::NotEnded { .. } => Self::Internal,
         }
     }
@@ -133,16 +133,32 @@ pub fn read_outcome(dir: &Path, id: &str) -> RunOutcome {
     RunOutcome::Missing
 }
 
+/// Records a failed run in `dir/failure.json`.
+fn record_failure(run: &BatchRun, dir: &Path, kind: FailureKind, error: String) -> RunOutcome {
+    let f = RunFailure { id: run.id.clone(), kind, error };
+    let mut text = serde_json::to_string_pretty(&f).expect("a failure serialises");
+    text.push('\n');
+    // If even the marker cannot be written, the run stays missing and is retried.
+    let _ = ensure_dir(dir).and_then(|()| write_atomic(&dir.join("failure.json"), text.as_bytes()));
+    RunOutcome::Failed(f)
+}
+
+/// [`execute`], with a panic (a bug) recorded as the run's `internal` failure instead of
+/// ending the batch.
+fn execute_guarded(run: &BatchRun, dir: &Path, registries: &Registries) -> RunOutcome {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(run, dir, registries))).unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".to_owned());
+        record_failure(run, dir, FailureKind::Internal, format!("the run panicked (a bug, please report it): {what}"))
+    })
+}
+
 /// Runs one run into a cleared folder; a failure is recorded in `failure.json`.
 fn execute(run: &BatchRun, dir: &Path, registries: &Registries) -> RunOutcome {
-    let failed = |kind: FailureKind, error: String| {
-        let f = RunFailure { id: run.id.clone(), kind, error };
-        let mut text = serde_json::to_string_pretty(&f).expect("a failure serialises");
-        text.push('\n');
-        // If even the marker cannot be written, the run stays missing and is retried.
-        let _ = ensure_dir(dir).and_then(|()| write_atomic(&dir.join("failure.json"), text.as_bytes()));
-        RunOutcome::Failed(f)
-    };
+    let failed = |kind: FailureKind, error: String| record_failure(run, dir, kind, error);
     if dir.exists()
         && let Err(e) = fs::remove_dir_all(dir)
     {
@@ -168,6 +184,12 @@ pub fn run_batch(
     options: &BatchOptions,
     observer: &dyn BatchObserver,
 ) -> Result<BatchReport, BatchError> {
+    if let Some(loaded) = plan.shard
+        && options.shard != Some(loaded)
+    {
+        let asked = options.shard.map_or_else(|| "the whole batch".to_owned(), |s| format!("shard {s}"));
+        return Err(BatchError::WrongShard { loaded, asked });
+    }
     ensure_dir(&out_dir.join("runs"))?;
     // One writer per batch folder; the shards of one batch may run at once, each shard once.
     let _lock = match options.shard {
@@ -189,7 +211,7 @@ pub fn run_batch(
         .map_err(|source| BatchError::Pool { jobs: options.jobs, source })?;
     pool.install(|| {
         todo.par_iter().with_max_len(1).for_each(|run| {
-            let outcome = execute(run, &run_dir(out_dir, &run.id), &options.registries);
+            let outcome = execute_guarded(run, &run_dir(out_dir, &run.id), &options.registries);
             observer.finished(run, &outcome);
         });
     });

@@ -8,14 +8,17 @@
 //! override (or value) it is about, the scenario key and the problem. The work per run is
 //! independent of the number of runs (duplicates are found through hash maps).
 
-use super::{BatchError, BatchPlan, BatchRun, SweepKey};
+use super::{BatchError, BatchPlan, BatchRun, Shard, SweepKey};
 use crate::docindex::DocIndex;
 use crate::keypath::KeyPath;
 use crate::registry::Registries;
-use crate::scenario::{LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with, read_input};
+use crate::scenario::{
+    LoadedScenario, Location, ScenarioError, is_folder_name, parse_scenario_with, read_input, scenario_from_table,
+};
 use crate::simulation::leader_start_key;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_leaders::LeaderNetwork;
+use rayon::prelude::*;
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::collections::hash_map::{DefaultHasher, Entry};
@@ -42,6 +45,9 @@ struct BatchToml {
     replay: bool,
 }
 
+/// The most runs one batch file may expand to (`docs/cluster.md`).
+pub const MAX_BATCH_RUNS: usize = 10_000_000;
+
 /// Reads, expands and validates a batch file: every run is parsed and checked (including the
 /// leader integrator's stability limit) before this returns. Names (`planner.kind`,
 /// `followers.law`) are the built-ins; see [`load_batch_with`].
@@ -52,6 +58,14 @@ pub fn load_batch(path: &Path) -> Result<BatchPlan, BatchError> {
 /// [`load_batch`] accepting the planner kinds and coverage laws of `registries` (run the
 /// batch with the same registries in [`crate::BatchOptions`]).
 pub fn load_batch_with(path: &Path, registries: &Registries) -> Result<BatchPlan, BatchError> {
+    load_batch_shard(path, registries, None)
+}
+
+/// [`load_batch_with`] building and validating only the runs of `shard` (all without one):
+/// what one job of a job array needs. The plan knows the batch's size
+/// ([`BatchPlan::total`]) but holds only the shard's runs; a duplicate run is found among
+/// them here and among all runs by `--merge` (which loads every run).
+pub fn load_batch_shard(path: &Path, registries: &Registries, shard: Option<Shard>) -> Result<BatchPlan, BatchError> {
     let text = read_input(path).map_err(|e| {
         BatchError::Input(ScenarioError::Parse {
             location: Location { path: path.to_owned(), line_col: None },
@@ -59,7 +73,7 @@ pub fn load_batch_with(path: &Path, registries: &Registries) -> Result<BatchPlan
             message: format!("cannot read batch file: {e}"),
         })
     })?;
-    parse_batch_with(&text, path, registries)
+    parse_batch_shard(&text, path, registries, shard)
 }
 
 /// [`load_batch`] on text; `path` names the file in messages and anchors `base`.
@@ -69,6 +83,16 @@ pub fn parse_batch(text: &str, path: &Path) -> Result<BatchPlan, BatchError> {
 
 /// [`load_batch_with`] on text.
 pub fn parse_batch_with(text: &str, path: &Path, registries: &Registries) -> Result<BatchPlan, BatchError> {
+    parse_batch_shard(text, path, registries, None)
+}
+
+/// [`load_batch_shard`] on text.
+pub fn parse_batch_shard(
+    text: &str,
+    path: &Path,
+    registries: &Registries,
+    shard: Option<Shard>,
+) -> Result<BatchPlan, BatchError> {
     let file = BatchFile { path, index: DocIndex::new(text), registries };
     let toml: BatchToml = toml::from_str(text).map_err(|e| BatchError::Input(file.index.parse_error(path, &e)))?;
     let name = match &toml.name {
@@ -91,39 +115,63 @@ pub fn parse_batch_with(text: &str, path: &Path, registries: &Registries) -> Res
         }
     }
 
-    let mut runs: Vec<BatchRun> = vec![];
-    let mut ids: HashMap<String, usize> = HashMap::new();
-    for variant in variants(&sweep, &cases) {
-        for (j, &seed) in seeds.iter().enumerate() {
-            let spec = RunSpec { variant: &variant, seed, seed_index: j };
-            let (scenario, id) = file.build_run(&base_table, &spec)?;
-            match ids.entry(id.clone()) {
-                Entry::Occupied(other) => {
-                    let (doc_key, key) = spec.first_override();
-                    let message = format!(
-                        "run with {} is the same scenario as run {} (id {id}); drop one",
-                        spec.describe(),
-                        other.get() + 1
-                    );
-                    return Err(file.err(&doc_key, key, message));
-                }
-                Entry::Vacant(slot) => {
-                    slot.insert(runs.len());
-                }
+    let combos: usize = sweep.iter().map(|s| s.values.len()).product();
+    let variant_count = combos.checked_add(cases.len());
+    let total = variant_count.and_then(|v| v.checked_mul(seeds.len())).filter(|&t| t <= MAX_BATCH_RUNS);
+    let Some(total) = total else {
+        let message = format!(
+            "the sweep has {} combinations (the product of its list lengths) times {} seeds, more than the {} runs a \
+             batch may have; split it into several batch files",
+            herd_core::error::Short(sweep.iter().map(|s| s.values.len() as f64).product::<f64>()),
+            seeds.len(),
+            MAX_BATCH_RUNS
+        );
+        return Err(file.err(&KeyPath::key("sweep"), "sweep", message));
+    };
+    // Build and validate the runs of the shard (all without one) in parallel; the first
+    // error in batch order is the one reported, so the message does not depend on timing.
+    let build = |i: usize| -> Result<BatchRun, BatchError> {
+        let variant = variant_at(&sweep, &cases, combos, i / seeds.len());
+        let (seed, seed_index) = (seeds[i % seeds.len()], i % seeds.len());
+        let spec = RunSpec { variant: &variant, seed, seed_index };
+        let (scenario, id) = file.build_run(&base_table, &spec)?;
+        let resolved = toml::Table::try_from(&scenario.config).expect("a scenario serialises to a table");
+        Ok(BatchRun {
+            index: i,
+            id,
+            seed: scenario.config.sim.seed,
+            case: variant.case,
+            levels: variant.levels.clone(),
+            values: columns.iter().map(|k| k.get(&resolved).cloned()).collect(),
+            scenario,
+        })
+    };
+    let selected: Vec<usize> = (0..total).filter(|&i| shard.is_none_or(|s| s.contains(i))).collect();
+    let built: Vec<Result<BatchRun, BatchError>> = selected.par_iter().map(|&i| build(i)).collect();
+    let mut runs: Vec<BatchRun> = Vec::with_capacity(built.len());
+    let mut ids: HashMap<String, usize> = HashMap::with_capacity(built.len());
+    for run in built {
+        let run = run?;
+        match ids.entry(run.id.clone()) {
+            Entry::Occupied(other) => {
+                let variant = variant_at(&sweep, &cases, combos, run.index / seeds.len());
+                let spec = RunSpec { variant: &variant, seed: seeds[run.index % seeds.len()], seed_index: 0 };
+                let (doc_key, key) = spec.first_override();
+                let message = format!(
+                    "run with {} is the same scenario as run {} (id {}); drop one",
+                    spec.describe(),
+                    runs[*other.get()].index + 1,
+                    run.id
+                );
+                return Err(file.err(&doc_key, key, message));
             }
-            let resolved = toml::Table::try_from(&scenario.config).expect("a scenario serialises to a table");
-            runs.push(BatchRun {
-                index: runs.len(),
-                id,
-                seed: scenario.config.sim.seed,
-                case: variant.case,
-                levels: variant.levels.clone(),
-                values: columns.iter().map(|k| k.get(&resolved).cloned()).collect(),
-                scenario,
-            });
+            Entry::Vacant(slot) => {
+                slot.insert(runs.len());
+            }
         }
+        runs.push(run);
     }
-    Ok(BatchPlan { path: path.to_owned(), name, base: toml.base, sweep, columns, runs })
+    Ok(BatchPlan { path: path.to_owned(), name, base: toml.base, sweep, columns, runs, total, shard })
 }
 
 /// The batch file being expanded: where errors point.
@@ -182,10 +230,15 @@ impl RunSpec<'_> {
     }
 }
 
-/// The variants in batch order: the sweep product (last key fastest), then the cases.
-fn variants<'a>(sweep: &'a [SweepKey], cases: &'a [Vec<(KeyPath, &'a Value)>]) -> impl Iterator<Item = Variant<'a>> {
-    let combos: usize = sweep.iter().map(|s| s.values.len()).product();
-    let product = (0..combos).map(move |n| {
+/// Variant `n` in batch order: the sweep product (last key fastest; `combos` = its size),
+/// then the cases.
+fn variant_at<'a>(
+    sweep: &'a [SweepKey],
+    cases: &'a [Vec<(KeyPath, &'a Value)>],
+    combos: usize,
+    n: usize,
+) -> Variant<'a> {
+    if n < combos {
         let mut rest = n;
         let mut levels = vec![0; sweep.len()];
         for (k, s) in sweep.iter().enumerate().rev() {
@@ -202,21 +255,19 @@ fn variants<'a>(sweep: &'a [SweepKey], cases: &'a [Vec<(KeyPath, &'a Value)>]) -
                 what: format!("[sweep] value {}", s.values[l]),
             })
             .collect();
-        Variant { case: None, levels: Some(levels), overrides }
-    });
-    let cases = cases.iter().enumerate().map(|(c, flat)| {
-        let overrides = flat
-            .iter()
-            .map(|(k, v)| Override {
-                key: k,
-                value: v,
-                doc_key: case_key(c).join(k),
-                what: format!("[[cases]] entry {} value {v}", c + 1),
-            })
-            .collect();
-        Variant { case: Some(c), levels: None, overrides }
-    });
-    product.chain(cases)
+        return Variant { case: None, levels: Some(levels), overrides };
+    }
+    let c = n - combos;
+    let overrides = cases[c]
+        .iter()
+        .map(|(k, v)| Override {
+            key: k,
+            value: v,
+            doc_key: case_key(c).join(k),
+            what: format!("[[cases]] entry {} value {v}", c + 1),
+        })
+        .collect();
+    Variant { case: Some(c), levels: None, overrides }
 }
 
 /// `cases[c]`, the place of case `c` in the batch file.
@@ -354,8 +405,7 @@ impl BatchFile<'_> {
                 }
             }
         };
-        let text = toml::to_string(&table).expect("a TOML table serialises");
-        let mut scenario = parse_scenario_with(&text, self.path, self.registries).map_err(|e| match &e {
+        let mut scenario = scenario_from_table(&table, self.path, self.registries).map_err(|e| match &e {
             ScenarioError::Parse { key, message, .. } => blame(key.as_deref().unwrap_or(""), message),
             ScenarioError::Invalid { key, message, .. } => blame(key, message),
             ScenarioError::Read { .. } => BatchError::Input(e),

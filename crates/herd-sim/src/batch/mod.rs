@@ -29,7 +29,9 @@ pub mod shard;
 
 pub use assemble::{merge_batch, value_label};
 pub use execute::{BatchObserver, BatchOptions, FailureKind, RunFailure, RunOutcome, read_outcome, run_batch, run_dir};
-pub use expand::{load_batch, load_batch_with, parse_batch, parse_batch_with};
+pub use expand::{
+    MAX_BATCH_RUNS, load_batch, load_batch_shard, load_batch_with, parse_batch, parse_batch_shard, parse_batch_with,
+};
 pub use shard::{Shard, ShardParseError};
 
 use crate::keypath::KeyPath;
@@ -46,6 +48,15 @@ pub enum BatchError {
     /// the key, its line and column, and the problem. Nothing has run.
     #[error("invalid batch")]
     Input(#[source] ScenarioError),
+    /// The plan holds one shard's runs ([`load_batch_shard`]) and was asked to run another
+    /// slice or to assemble the whole batch.
+    #[error("the batch was loaded for shard {loaded}, not for {asked}; load it for that (or for all runs)")]
+    WrongShard {
+        /// The shard loaded.
+        loaded: Shard,
+        /// What was asked: a shard `K/N` or `the whole batch`.
+        asked: String,
+    },
     /// A batch output file could not be written.
     #[error("writing batch output: {0}")]
     Output(#[from] OutputError),
@@ -104,8 +115,12 @@ pub struct BatchPlan {
     pub sweep: Vec<SweepKey>,
     /// The CSV value columns: swept keys, then keys set only by cases (first appearance).
     pub columns: Vec<KeyPath>,
-    /// Every run, in batch order.
+    /// The runs, in batch order: every run, or those of [`BatchPlan::shard`].
     pub runs: Vec<BatchRun>,
+    /// Runs in the whole batch.
+    pub total: usize,
+    /// The shard whose runs [`BatchPlan::runs`] holds (`None`: every run).
+    pub shard: Option<Shard>,
 }
 
 impl BatchPlan {
