@@ -38,11 +38,16 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Validate a scenario as `herd run` starts it (plan, stability limit, initial state,
-    /// t = 0) and print it with every default filled in.
+    /// Validate a scenario as `herd run` starts it (memory, plan, stability limit, initial
+    /// state, t = 0) and print it with every default filled in; or validate a batch file (one
+    /// with `base = ...`): expand it and check every run (or those of --shard) as `herd batch`
+    /// does before it runs anything.
     Check {
-        /// Scenario file (TOML).
+        /// Scenario or batch file (TOML).
         scenario: PathBuf,
+        /// For a batch file: check only slice K of N.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<herd_sim::Shard>,
     },
     /// Layer 1 alone: plan the reference path, write path.csv and path.svg.
     Plan {
@@ -269,7 +274,17 @@ fn error_chain(err: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Check { scenario } => {
+        Command::Check { scenario, shard } => {
+            if is_batch_file(&scenario) {
+                let registries = herd_sim::registry::Registries::default();
+                let plan = herd_sim::load_batch_shard(&scenario, &registries, shard).map_err(batch_error)?;
+                let of = shard.map_or_else(String::new, |s| format!(" (shard {s}: {} runs)", plan.runs.len()));
+                outln!("batch `{}`: {} runs valid{of}", plan.name, plan.total);
+                return Ok(());
+            }
+            if shard.is_some() {
+                anyhow::bail!("{}: --shard is for batch files (with `base = ...`)", scenario.display());
+            }
             let loaded = load_scenario(&scenario)?;
             // The same start-up as `herd run`: plan, build both layers (stability limit, initial
             // state), evaluate t = 0; no step, no output.
@@ -321,6 +336,19 @@ fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: 
     drop(progress);
     print_summary(&report, &dir);
     Ok(())
+}
+
+/// Whether `path` is a batch file: TOML with a top-level `base` key. Anything unreadable or
+/// unparsable is left to the scenario loader, which words the error.
+fn is_batch_file(path: &Path) -> bool {
+    std::fs::File::open(path)
+        .and_then(|f| {
+            let mut text = String::new();
+            std::io::Read::read_to_string(&mut std::io::Read::take(f, 16 << 20), &mut text).map(|_| text)
+        })
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key("base"))
 }
 
 /// A run's error: a value the scenario set that a layer rejected at start-up is located in the

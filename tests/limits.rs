@@ -187,6 +187,16 @@ fn a_shard_of_a_million_run_sweep_expands_only_its_runs() {
     assert_eq!(first.index, 7);
     assert_eq!(first.levels.as_deref(), Some(&[0, 7][..]));
 
+    // `herd check` does the same for a batch file.
+    let out = herd(&["check", path.to_str().unwrap(), "--shard", "7/1000"], &[]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(stdout.trim(), "batch `million`: 1000000 runs valid (shard 7/1000: 1000 runs)");
+    for bundled in ["scenarios/batches/gain-sweep.toml", "scenarios/batches/bench-60.toml"] {
+        let out = herd(&["check", bundled], &[]);
+        assert!(out.status.success(), "{bundled}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+
     let huge = format!(
         "base = \"base.toml\"\n[sweep]\n\"leaders.stiffness\" = [{}]\n\"sim.t_max_s\" = [{}]\n\"sim.seed\" = [{}]\n",
         values(1000, 1.0),
