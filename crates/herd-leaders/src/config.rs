@@ -1,11 +1,31 @@
 //! The `[leaders]` table of a scenario.
 
 use herd_core::InvalidKey;
-use herd_core::error::{require_finite, require_non_negative, require_positive};
+use herd_core::error::{Short, require_finite, require_non_negative, require_positive};
 use serde::{Deserialize, Serialize};
 
 /// Largest accepted `count` (a guard against absurd allocations from a typo).
 pub const MAX_LEADERS: usize = 1_000_000;
+
+/// Largest accepted `spacing_m`, metres: a ladder of [`MAX_LEADERS`] is then at most 5·10⁹ m
+/// long, and every position and product of positions the monitors form stays finite.
+pub const MAX_SPACING_M: f64 = 1e4;
+
+/// Accepted range of `mass_kg`, kg. With the gain bounds below, every rate of the linearised
+/// network (κ/m, c/m, k3/m, k4/m: at most 10¹⁸; k_v, k_v k2: at most 10¹²; κ/m at least
+/// 10⁻¹²) is a normal f64, so both stability limits are finite and positive. Outside it,
+/// `mass_kg = 1e-308` for instance, κ/m overflows and the stability analysis gives NaN.
+pub const MASS_RANGE_KG: (f64, f64) = (1e-6, 1e6);
+
+/// Smallest accepted `stiffness`, N/m (a smaller κ/m could underflow to 0, and the limit
+/// become infinite).
+pub const MIN_STIFFNESS: f64 = 1e-6;
+
+/// Largest accepted `stiffness`, `damping`, `friction` and `orienting_gain` (N/m or N·s/m).
+pub const MAX_FORCE_GAIN: f64 = 1e12;
+
+/// Largest accepted `tracking_servo` and `tracking_gain`, 1/s.
+pub const MAX_RATE_GAIN: f64 = 1e6;
 
 /// How the dashpot of each edge acts (MATH.md §2.1).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -39,23 +59,24 @@ pub enum IntegratorKind {
 pub struct LeadersConfig {
     /// Number of leaders M (even, ≥ 4); M/2 rows, M/2 − 1 meshes. Default 10.
     pub count: usize,
-    /// Rest spacing l0 of rails and rungs, metres (diagonals rest at √2·l0). Default 1.0.
+    /// Rest spacing l0 of rails and rungs, metres (diagonals rest at √2·l0), at most 10⁴.
+    /// Default 1.0.
     pub spacing_m: f64,
-    /// Mass m of each leader, kg. Default 1.0.
+    /// Mass m of each leader, kg, from 10⁻⁶ to 10⁶. Default 1.0.
     pub mass_kg: f64,
-    /// Spring stiffness κ, N/m. Default 200.
+    /// Spring stiffness κ, N/m, from 10⁻⁶ to 10¹². Default 200.
     pub stiffness: f64,
-    /// Damping constant c, N·s/m. Default 4.
+    /// Damping constant c, N·s/m, at most 10¹². Default 4.
     pub damping: f64,
     /// Damper model, `"isotropic"` (paper) or `"axial"`. Default isotropic.
     pub damper: DamperKind,
-    /// Friction k3, N·s/m, on every leader. Default 0.5.
+    /// Friction k3, N·s/m, on every leader, at most 10¹². Default 0.5.
     pub friction: f64,
-    /// Head velocity-servo gain k_v, 1/s. Default 5.
+    /// Head velocity-servo gain k_v, 1/s, at most 10⁶. Default 5.
     pub tracking_servo: f64,
-    /// Position feedback k2 in `v_ref = Γ̇ + k2 (Γ − c_x)`, 1/s. Default 1.
+    /// Position feedback k2 in `v_ref = Γ̇ + k2 (Γ − c_x)`, 1/s, at most 10⁶. Default 1.
     pub tracking_gain: f64,
-    /// Orienting stiffness k4, N/m (with the unit tangent τ). Default 50.
+    /// Orienting stiffness k4, N/m (with the unit tangent τ), at most 10¹². Default 50.
     pub orienting_gain: f64,
     /// Sensing gain k1, N·m². Default 0.5.
     pub sensing_gain: f64,
@@ -105,6 +126,9 @@ impl LeadersConfig {
     ///
     /// Gains may be 0 (which switches their term off, e.g. for the homogeneous system of
     /// Proposition 1); `spacing_m`, `mass_kg`, `stiffness` and `sensing_range_m` must be > 0.
+    /// The keys that enter the stability limit are bounded so that it is always a finite
+    /// positive number ([`MAX_SPACING_M`], [`MASS_RANGE_KG`], [`MIN_STIFFNESS`],
+    /// [`MAX_FORCE_GAIN`], [`MAX_RATE_GAIN`]).
     pub fn validate(&self) -> Result<(), InvalidKey> {
         if self.count < 4 || !self.count.is_multiple_of(2) {
             return Err(InvalidKey::new("count", format!("must be even and >= 4, got {}", self.count)));
@@ -113,13 +137,38 @@ impl LeadersConfig {
             return Err(InvalidKey::new("count", format!("must be <= {MAX_LEADERS}, got {}", self.count)));
         }
         require_positive("spacing_m", self.spacing_m)?;
+        require_at_most("spacing_m", self.spacing_m, MAX_SPACING_M, "m")?;
         require_positive("mass_kg", self.mass_kg)?;
+        let (lightest, heaviest) = MASS_RANGE_KG;
+        if !(lightest..=heaviest).contains(&self.mass_kg) {
+            return Err(InvalidKey::new(
+                "mass_kg",
+                format!(
+                    "must be between {} and {} kg, or the stability limit overflows, got {}",
+                    Short(lightest),
+                    Short(heaviest),
+                    Short(self.mass_kg)
+                ),
+            ));
+        }
         require_positive("stiffness", self.stiffness)?;
-        require_non_negative("damping", self.damping)?;
-        require_non_negative("friction", self.friction)?;
-        require_non_negative("tracking_servo", self.tracking_servo)?;
-        require_non_negative("tracking_gain", self.tracking_gain)?;
-        require_non_negative("orienting_gain", self.orienting_gain)?;
+        if self.stiffness < MIN_STIFFNESS {
+            return Err(InvalidKey::new(
+                "stiffness",
+                format!("must be >= {} N/m, got {}", Short(MIN_STIFFNESS), Short(self.stiffness)),
+            ));
+        }
+        require_at_most("stiffness", self.stiffness, MAX_FORCE_GAIN, "N/m")?;
+        for (key, value, max, unit) in [
+            ("damping", self.damping, MAX_FORCE_GAIN, "N·s/m"),
+            ("friction", self.friction, MAX_FORCE_GAIN, "N·s/m"),
+            ("tracking_servo", self.tracking_servo, MAX_RATE_GAIN, "1/s"),
+            ("tracking_gain", self.tracking_gain, MAX_RATE_GAIN, "1/s"),
+            ("orienting_gain", self.orienting_gain, MAX_FORCE_GAIN, "N/m"),
+        ] {
+            require_non_negative(key, value)?;
+            require_at_most(key, value, max, unit)?;
+        }
         require_non_negative("sensing_gain", self.sensing_gain)?;
         require_non_negative("safe_distance_m", self.safe_distance_m)?;
         require_positive("sensing_range_m", self.sensing_range_m)?;
@@ -133,6 +182,15 @@ impl LeadersConfig {
             ));
         }
         Ok(())
+    }
+}
+
+/// Fails unless `value ≤ max` (a finite `value` is checked before).
+fn require_at_most(key: &str, value: f64, max: f64, unit: &str) -> Result<(), InvalidKey> {
+    if value <= max {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be <= {} {unit}, got {}", Short(max), Short(value))))
     }
 }
 
@@ -170,6 +228,24 @@ mod tests {
                 "finite",
             ),
             (LeadersConfig { orienting_gain: -50.0, ..Default::default() }, "orienting_gain", "got -50"),
+            (LeadersConfig { spacing_m: 1e308, ..Default::default() }, "spacing_m", "must be <= 10000 m, got 1e308"),
+            (
+                LeadersConfig { mass_kg: 1e-308, ..Default::default() },
+                "mass_kg",
+                "must be between 1e-6 and 1e6 kg, or the stability limit overflows, got 1e-308",
+            ),
+            (LeadersConfig { mass_kg: 1e7, ..Default::default() }, "mass_kg", "got 1e7"),
+            (LeadersConfig { stiffness: 1e308, ..Default::default() }, "stiffness", "must be <= 1e12 N/m, got 1e308"),
+            (LeadersConfig { stiffness: 1e-9, ..Default::default() }, "stiffness", "must be >= 1e-6 N/m, got 1e-9"),
+            (LeadersConfig { damping: 1e308, ..Default::default() }, "damping", "must be <= 1e12 N·s/m, got 1e308"),
+            (LeadersConfig { friction: 2e12, ..Default::default() }, "friction", "got 2e12"),
+            (
+                LeadersConfig { tracking_servo: 1e7, ..Default::default() },
+                "tracking_servo",
+                "must be <= 1e6 1/s, got 1e7",
+            ),
+            (LeadersConfig { tracking_gain: 1e300, ..Default::default() }, "tracking_gain", "got 1e300"),
+            (LeadersConfig { orienting_gain: 1e13, ..Default::default() }, "orienting_gain", "<= 1e12 N/m"),
         ];
         for (cfg, key, msg) in cases {
             let err = cfg.validate().unwrap_err();

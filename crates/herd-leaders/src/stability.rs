@@ -27,28 +27,96 @@
 //!
 //! which is positive definite, hence the scheme stable, whenever
 //! **`λ_max(h² K + 2h C) < 4`**. For commuting K and C this is exactly the per-mode Jury
-//! condition `h² ω² + 2hγ < 4`; in general it is sufficient. The limit is the largest such
-//! h. It lies in the bracket `4/(λ_C + √(λ_C² + 4 λ_K)) ≤ h* ≤ min(2/√λ_K, 2/λ_C)`
-//! (from `λ_max(A + B) ≤ λ_max(A) + λ_max(B)` and `λ_max(A + B) ≥ λ_max(A)` for PSD A, B)
-//! and is refined by regula falsi (Illinois variant), each λ_max coming from the Lanczos
-//! process on the sparse operator (converged to 1e-14 relative; checked against a dense
-//! eigen-solver in the tests and, for M = 1000, by `examples/stability_limit.rs`).
-//! For the defaults (λ_K = 1106 1/s², ω_max = 33.3 rad/s, λ_C = 29.7 1/s) this gives
-//! 0.0391 s, MATH.md §7's 0.039 s; the tests check it against the exact spectral limit of
-//! the dense linear amplification matrix. Plain explicit Euler amplifies every undamped mode by `√(1 + ω² h²)` per step and
-//! is not offered.
+//! condition `h² ω² + 2hγ < 4`; in general it is sufficient. The limit is the largest such h.
+//! Plain explicit Euler amplifies every undamped mode by `√(1 + ω² h²)` per step and is not
+//! offered.
+//!
+//! **The limit is one root, not a search in h.** With `t = 2/h`, `4I − h²K − 2hC ≻ 0` is
+//! `P(t) = t² I − t C − K ≻ 0`. For a unit vector u, `uᵀP(t)u = t² − t c(u) − k(u)` (c, k the
+//! Rayleigh quotients of C and K) is positive for t > 0 exactly when
+//! `t > t(u) = (c + √(c² + 4k))/2`. So P(t) ≻ 0 ⇔ `t > t* = max_u t(u)`, and the semi-implicit
+//! Euler limit is **`h* = 2/t*`**. (t* is the largest eigenvalue of the quadratic eigenproblem
+//! `det P(t) = 0`, whose roots are all real, and of the symmetric `[[C, Gᵀ], [G, 0]]` for any
+//! `K = GᵀG`.) For commuting K and C, per mode, `h* = 4/(γ + √(γ² + 4ω²))`, Jury's bound.
+//! Since t(u) grows with c and k, `max(√λ_K, λ_C) ≤ t* ≤ (λ_C + √(λ_C² + 4λ_K))/2`.
+//! For the defaults (λ_K = 1106 1/s², ω_max = 33.3 rad/s, λ_C = 29.7 1/s) `h*` = 0.0391 s,
+//! MATH.md §7's 0.039 s; the tests check it against the exact spectral limit of the dense
+//! linear amplification matrix.
 //!
 //! **RK4**: every eigenvalue μ of the linear system solves `μ² + c μ + k = 0` with
 //! `c = u*Cu/u*u ∈ [0, λ_C]` and `k = u*Ku/u*u ∈ [0, λ_K]`, so `Re μ ≤ 0` and
 //! `|μ| ≤ max(√λ_K, λ_C)`. The RK4 stability region contains the closed left half-disk of
 //! radius [`RK4_HALF_DISK_RADIUS`] = 2.6 (its smallest left-half-plane boundary radius is
 //! 2.6156, at 122.7°), so `h ≤ 2.6 / max(√λ_K, λ_C)` is sufficient.
+//!
+//! # Computation: certified upper bounds by block Cholesky
+//!
+//! λ_K, λ_C and t* are each the largest root σ* of a pencil that is positive definite
+//! exactly above it: `σI − K`, `σI − C`, `σ²I − σC − K`. Every returned value is a σ at
+//! which that was *proved* by a factorisation, so it is an upper bound on σ*, and both
+//! limits are lower bounds on the true ones (safe) whatever the search did on the way.
+//!
+//! Why this and not the alternatives: a Ritz value (Lanczos, as before) is a *lower* bound on
+//! λ_max, and a residual bound only certifies the largest eigenvalue given a gap estimate; a
+//! Fourier analysis of the uniform ladder plus Weyl's inequality for the head terms is
+//! rigorous but adds their whole norm (λ_C ≤ 34.4 1/s against 29.7 1/s for the defaults); a
+//! dense eigen-solve costs O(M³). Deciding P(σ) ≻ 0 by factorisation is exact, O(M), and its
+//! floating-point error is bounded a priori; the search only has to propose good σ.
+//!
+//! * **Structure.** With row r holding the (x, y) of leaders 2r and 2r + 1, K and C are block
+//!   tridiagonal with 4 × 4 blocks, and uniform: one diagonal block for the head row, one for
+//!   the tail row, one for every row between, one coupling block (`blocks`; they are read off
+//!   [`LinearisedOperators`] of the 6-leader ladder). The blocks are normalised first
+//!   (`λ(αK) = αλ(K)`, `t*(α²K, αC) = α t*(K, C)`, α from Gershgorin), so every number is O(1)
+//!   whatever the units.
+//! * **The test.** P(σ) ≻ 0 iff block Cholesky (`D₀ = P₀₀`, `D_r = L_r L_rᵀ`,
+//!   `W_r = L_r⁻¹ P_{r,r+1}`, `D_{r+1} = P_{r+1,r+1} − W_rᵀ W_r`) finds every pivot block
+//!   positive definite: O(M) time, O(1) memory (a block Sturm count that only asks "no
+//!   eigenvalue above σ?"). In floating point a factorisation that completes is the exact
+//!   one of `P(σ) + E` with `|E| ≤ γ_{w+1} |Lᵀ||L|` (the backward error of Cholesky, Higham,
+//!   *Accuracy and Stability of Numerical Algorithms*, ch. 10, with n replaced by the
+//!   bandwidth w = 7), so `‖E‖₂ ≤ (2w + 1) γ_{w+1} max pᵢᵢ ≈ 1.3e-14 max pᵢᵢ`; forming and
+//!   scaling P(σ) costs at most `4u (a + b‖C‖ + c‖K‖)` more (Gershgorin). The test factors
+//!   `P(σ) − δI` with `δ = 1e-13 (a + b‖C‖ + c‖K‖)`, seven times both, so success proves
+//!   P(σ) ≻ 0; the price is that bounds are about δ (2e-13 to 5e-13 relative) above σ*.
+//! * **The search** (M ≤ 2000). Inverse iteration `x ← P(σ_hi)⁻¹ x`, with the current
+//!   certified bound σ_hi as the shift, drives x to the top mode; its Rayleigh functional
+//!   (`xᵀKx/xᵀx` for the linear pencils, t(x) for the quadratic one) is a lower bound on σ*.
+//!   The next candidate is that lower bound plus its last gain (at least twice the margin),
+//!   at most halfway to σ_hi; a candidate that fails the test raises the lower end and
+//!   quadruples the next step. As σ_hi closes on σ* the iteration's contraction
+//!   `(σ_hi − σ*)/(σ_hi − σ₂)` goes to zero, so convergence is superlinear: 1 to 11 steps
+//!   (one solve and at most one factorisation each) per root, stopping when the bracket is
+//!   below 2e-13 relative plus two margins (so within about 5e-13 of σ*). The start is
+//!   Gershgorin's bound and a vector alternating from row to row (the top modes of a spring
+//!   chain zig-zag); for t*, the bracket above and the better of the λ_K and λ_C iterates.
+//!   For the defaults (M = 10) the whole computation takes about 0.1 M instructions, against
+//!   2.0 M for the Lanczos process with regula falsi in h that it replaces.
+//! * **Long ladders** (M > 2000), whose spectrum top is dense (gaps O(1/M²)), so inverse
+//!   iteration would crawl. The (M − 2)-leader ladder's P(σ) is the leading block of the
+//!   M-leader one's plus a positive semi-definite term (b and c times the springs to the last
+//!   row), so whenever the longer ladder passes the test the shorter one does: σ* never
+//!   decreases with M. It converges to the semi-infinite ladder's, in practice as O(1/M²) at a
+//!   band edge and faster for a head mode above the band. So the 2000-leader root is solved as
+//!   above, and the whole ladder is tested at `σ*(2000)(1 + ε)` for ε = 1e-10, 4e-10, 1.6e-9,
+//!   … until it passes (a failing test stops at its first non-positive pivot). For the
+//!   defaults the result is 4e-6 relative above σ*(2000) for every M ≥ 4000 (limit
+//!   0.0366883 s against 0.0366885 s for M = 2000; the tests bound the gap by 1e-4, and since
+//!   the exact limit of the longer ladder lies between, by 1e-4 of it), in about 20 ms for
+//!   M = 10⁵ and 0.15 s for M = 10⁶ (release), with O(1) memory beyond the ladder.
+//!
+//! The tests compare the result with dense eigen-solvers and, for M up to 2000, with a
+//! converged Lanczos process; `examples/stability_limit.rs` prints the figures.
 
 use crate::config::LeadersConfig;
 use crate::config::{DamperKind, IntegratorKind};
 use crate::topology::Ladder;
 use herd_core::Vec2;
 use herd_core::domain::ladder_rest_positions;
+
+mod blocks;
+
+use blocks::{Factor, RowBlocks, RowVector, is_positive_definite};
 
 /// Radius of a left half-disk contained in RK4's absolute stability region (the exact
 /// largest is 2.6156; rounded down).
@@ -123,87 +191,38 @@ impl LinearisedOperators {
         out[0] += p.tracking_servo * u[0];
         out[1] += p.tracking_servo * u[1];
     }
-
-    /// `out = a K u + b C u`, with `tmp` as scratch.
-    fn apply_combination(&self, a: f64, b: f64, u: &[Vec2], tmp: &mut [Vec2], out: &mut [Vec2]) {
-        self.apply_stiffness(u, out);
-        self.apply_damping(u, tmp);
-        for (o, t) in out.iter_mut().zip(tmp.iter()) {
-            *o = a * *o + b * t;
-        }
-    }
 }
 
 /// The stability numbers of one network.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StabilityLimits {
-    /// λ_max(K), 1/s² (ω_max²).
+    /// λ_max(K), 1/s² (ω_max²): a certified upper bound, at most about 5e-13 relative above
+    /// the exact value for M ≤ 2000 (see the module docs for longer ladders).
     pub lambda_stiffness: f64,
-    /// λ_max(C), 1/s.
+    /// λ_max(C), 1/s: a certified upper bound, as `lambda_stiffness`.
     pub lambda_damping: f64,
-    /// Semi-implicit Euler limit, seconds.
+    /// Semi-implicit Euler limit, seconds: a certified lower bound on the largest h with
+    /// `λ_max(h²K + 2hC) < 4`, as close as the λ.
     pub semi_implicit_euler_s: f64,
-    /// RK4 limit, seconds.
+    /// RK4 limit, seconds: `2.6 / max(√λ_K, λ_C)` of the bounds above.
     pub rk4_s: f64,
 }
 
 impl StabilityLimits {
-    /// Computes the limits for `ladder` with `params` (see the module docs).
+    /// Computes the limits for `ladder` with `params` (see the module docs). Never panics and
+    /// always returns promptly: parameters that overflow the analysis give NaN limits, which
+    /// [`crate::LeaderNetwork::check_time_step`] reports (validated parameters never do).
     pub fn compute(ladder: &Ladder, params: &LeadersConfig) -> Self {
-        let ops = LinearisedOperators::at_rest(ladder, params);
-        let mut work = Lanczos::new(ops.leader_count());
-        let lambda_k = work.lambda_max(&ops, 1.0, 0.0);
-        let lambda_c = work.lambda_max(&ops, 0.0, 1.0);
-        let semi = if lambda_k <= 0.0 && lambda_c <= 0.0 {
-            f64::INFINITY
-        } else {
-            // f(h) = λ_max(h² K + 2h C) − 4 is increasing and convex; bracket it and refine
-            // with the Illinois variant of regula falsi, keeping f(lo) < 0 ≤ f(hi).
-            let f = |work: &mut Lanczos, h: f64| work.lambda_max(&ops, h * h, 2.0 * h) - 4.0;
-            let mut lo = 4.0 / (lambda_c + (lambda_c * lambda_c + 4.0 * lambda_k).sqrt());
-            let mut hi = f64::INFINITY;
-            if lambda_k > 0.0 {
-                hi = hi.min(2.0 / lambda_k.sqrt());
-            }
-            if lambda_c > 0.0 {
-                hi = hi.min(2.0 / lambda_c);
-            }
-            let (mut f_lo, mut f_hi) = (f(&mut work, lo), f(&mut work, hi).max(0.0));
-            if f_lo >= 0.0 {
-                // Only possible through round-off at the lower bound: keep it, shrunk.
-                lo *= 1.0 - 1e-9;
-            } else {
-                let mut side = 0i8;
-                for _ in 0..200 {
-                    if hi - lo <= 1e-12 * hi {
-                        break;
-                    }
-                    let mut h = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-                    if !(h > lo && h < hi) {
-                        h = 0.5 * (lo + hi);
-                    }
-                    let fh = f(&mut work, h);
-                    if fh < 0.0 {
-                        lo = h;
-                        f_lo = fh;
-                        if side == -1 {
-                            f_hi *= 0.5;
-                        }
-                        side = -1;
-                    } else {
-                        hi = h;
-                        f_hi = fh;
-                        if side == 1 {
-                            f_lo *= 0.5;
-                        }
-                        side = 1;
-                    }
-                }
-            }
-            lo
-        };
-        let rate = lambda_k.max(0.0).sqrt().max(lambda_c);
-        let rk4 = if rate > 0.0 { RK4_HALF_DISK_RADIUS / rate } else { f64::INFINITY };
+        let rows = ladder.leader_count() / 2;
+        let (k, c) = RowBlocks::of_ladder(ladder.leader_count(), params);
+        let mut search = Search::default();
+        let (lambda_k, x_k) = search.largest_eigenvalue(&k, rows);
+        let (lambda_c, x_c) = search.largest_eigenvalue(&c, rows);
+        let t = search.largest_quadratic_root(&k, &c, [lambda_k, lambda_c], rows, [x_k, x_c]);
+        // λ_max(h² K + 2h C) < 4 ⇔ h < 2/t* (module docs), and t ≥ t*.
+        let semi = reciprocal_limit(2.0, t);
+        let rate = if lambda_k.is_nan() || lambda_c.is_nan() { f64::NAN } else { lambda_k.sqrt().max(lambda_c) };
+        let rk4 = reciprocal_limit(RK4_HALF_DISK_RADIUS, rate);
         Self { lambda_stiffness: lambda_k, lambda_damping: lambda_c, semi_implicit_euler_s: semi, rk4_s: rk4 }
     }
 
@@ -216,124 +235,225 @@ impl StabilityLimits {
     }
 }
 
-/// A deterministic start vector with components in every mode (no symmetry).
-fn start_vector(n: usize) -> Vec<Vec2> {
-    (0..n)
-        .map(|k| {
-            let t = k as f64;
-            Vec2::new((1.0 + 0.7548776662 * t).sin() + 0.3, (2.0 + 0.5698402910 * t).cos() - 0.2)
+/// `numerator / rate` seconds; no limit for a zero rate, NaN for a NaN one.
+fn reciprocal_limit(numerator: f64, rate: f64) -> f64 {
+    if rate > 0.0 {
+        numerator / rate
+    } else if rate == 0.0 {
+        f64::INFINITY
+    } else {
+        f64::NAN
+    }
+}
+
+/// Ladders of up to this many rows (2000 leaders) are solved to full precision; the root of a
+/// longer one is bracketed from this one's (module docs).
+const EXACT_ROWS: usize = 1000;
+
+/// Relative safety margin of a definiteness test: `P(σ) − δI` is factored, with
+/// δ = `MARGIN` × (a + b‖C‖ + c‖K‖) (module docs).
+const MARGIN: f64 = 1e-13;
+
+/// A search stops when its certified upper bound is within this, relative, plus two margins,
+/// of its lower bound.
+const TOLERANCE: f64 = 2e-13;
+
+/// Cap on the inverse-iteration steps of one search (1 to 11 are needed).
+const MAX_ITERATIONS: usize = 200;
+
+/// First relative step above the 2000-leader root when testing a longer ladder.
+const FIRST_EXCESS: f64 = 1e-10;
+
+/// `P(σ) = a(σ) I − b(σ) C − c(σ) K` for normalised K and C: `σ I − K` (linear) or
+/// `σ² I − σ C − K` (quadratic). For σ > 0 it is positive definite exactly above its largest
+/// root σ* (module docs).
+#[derive(Clone, Copy, Debug)]
+struct Pencil {
+    k: RowBlocks,
+    c: RowBlocks,
+    quadratic: bool,
+    /// Gershgorin bounds of `k` and `c` (≤ 1), which scale the margin.
+    norm_k: f64,
+    norm_c: f64,
+}
+
+impl Pencil {
+    /// λ_max of one operator: `σ I − s`.
+    fn linear(s: RowBlocks, norm: f64) -> Self {
+        Self { k: s, c: RowBlocks::zero(), quadratic: false, norm_k: norm, norm_c: 0.0 }
+    }
+
+    fn coefficients(&self, sigma: f64) -> (f64, f64, f64) {
+        if self.quadratic { (sigma * sigma, sigma, 1.0) } else { (sigma, 0.0, 1.0) }
+    }
+
+    /// The blocks of `P(σ) − δ I`.
+    fn at(&self, sigma: f64) -> RowBlocks {
+        let (a, b, c) = self.coefficients(sigma);
+        let margin = MARGIN * (a + b * self.norm_c + c * self.norm_k);
+        RowBlocks::combine(&self.k, &self.c, a, b, c, margin)
+    }
+
+    /// The margin δ of [`Self::at`] as a shift of σ: P's slope in σ is 1 (linear), and at
+    /// least σ at and above the root (quadratic: `2σ − c ≥ σ` there).
+    fn margin(&self, sigma: f64) -> f64 {
+        let (a, b, c) = self.coefficients(sigma);
+        let m = MARGIN * (a + b * self.norm_c + c * self.norm_k);
+        if self.quadratic { m / sigma } else { m }
+    }
+
+    /// The Rayleigh functional: the positive root of `xᵀ P(σ) x = 0`, a lower bound on σ*
+    /// (σ* is its maximum over x).
+    fn functional(&self, x: &[RowVector]) -> f64 {
+        let xx: f64 = x.iter().map(|v| v.norm_squared()).sum();
+        let k = self.k.quadratic_form(x) / xx;
+        if self.quadratic {
+            let c = self.c.quadratic_form(x) / xx;
+            0.5 * (c + (c * c + 4.0 * k.max(0.0)).sqrt())
+        } else {
+            k
+        }
+    }
+}
+
+/// Buffers of the searches of one [`StabilityLimits::compute`]: two factors (the current
+/// shift's and a candidate's) and the iterate.
+#[derive(Debug, Default)]
+struct Search {
+    factor: Factor,
+    spare: Factor,
+    x: Vec<RowVector>,
+}
+
+impl Search {
+    /// A certified upper bound on λ_max(`s`) (`rows` rows), and the last iterate.
+    fn largest_eigenvalue(&mut self, s: &RowBlocks, rows: usize) -> (f64, Vec<RowVector>) {
+        let g = s.gershgorin(rows);
+        self.x = start_vector(rows.min(EXACT_ROWS));
+        let lambda = if g == 0.0 {
+            0.0
+        } else if g.is_finite() {
+            g * self.largest_root(&Pencil::linear(s.scaled(1.0 / g), 1.0), rows, 1.0, 0.0)
+        } else {
+            f64::NAN
+        };
+        (lambda, std::mem::take(&mut self.x))
+    }
+
+    /// A certified upper bound on the largest root t* of `t² I − t C − K`, given upper bounds
+    /// `[λ_K, λ_C]` and the last iterates of their searches.
+    fn largest_quadratic_root(
+        &mut self,
+        k: &RowBlocks,
+        c: &RowBlocks,
+        [lambda_k, lambda_c]: [f64; 2],
+        rows: usize,
+        iterates: [Vec<RowVector>; 2],
+    ) -> f64 {
+        let (gk, gc) = (k.gershgorin(rows), c.gershgorin(rows));
+        // Units in which ‖K‖, ‖C‖ ≤ 1: t*(α²K, αC) = α t*(K, C).
+        let alpha = gk.sqrt().max(gc);
+        if !(alpha.is_finite() && lambda_k.is_finite() && lambda_c.is_finite()) {
+            return f64::NAN;
+        }
+        if alpha == 0.0 {
+            return 0.0;
+        }
+        let p = Pencil {
+            k: k.scaled(1.0 / alpha).scaled(1.0 / alpha),
+            c: c.scaled(1.0 / alpha),
+            quadratic: true,
+            norm_k: gk / alpha / alpha,
+            norm_c: gc / alpha,
+        };
+        let (lk, lc) = (lambda_k / alpha / alpha, lambda_c / alpha);
+        let upper = 0.5 * (lc + (lc * lc + 4.0 * lk).sqrt());
+        let [a, b] = iterates;
+        let (fa, fb) = (p.functional(&a), p.functional(&b));
+        let (lower, x) = if fa >= fb { (fa, a) } else { (fb, b) };
+        self.x = x;
+        alpha * self.largest_root(&p, rows, upper, if lower.is_finite() { lower } else { 0.0 })
+    }
+
+    /// A certified upper bound on the largest root σ* of `p` on `rows` rows, from an upper
+    /// bound `upper` (doubled until certified) and a lower bound `lower`, starting from the
+    /// iterate in `self.x` (module docs). NaN if nothing can be certified.
+    fn largest_root(&mut self, p: &Pencil, rows: usize, upper: f64, lower: f64) -> f64 {
+        let exact = rows.min(EXACT_ROWS);
+        let mut hi = upper;
+        let mut doublings = 0;
+        while !self.factor.factor(&p.at(hi), exact) {
+            hi *= 2.0;
+            doublings += 1;
+            if doublings > 64 || !hi.is_finite() {
+                return f64::NAN;
+            }
+        }
+        // `best`: the best Rayleigh functional, a lower bound on σ*; `failed`: the largest
+        // candidate that failed the test (so σ* > failed − margin).
+        let mut best = lower.clamp(0.0, hi);
+        let mut failed = best;
+        let mut boost = 1.0;
+        for _ in 0..MAX_ITERATIONS {
+            self.factor.solve(&mut self.x);
+            let norm = self.x.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+            if norm > 0.0 && norm.is_finite() {
+                self.x.iter_mut().for_each(|v| *v /= norm);
+            } else {
+                self.x = start_vector(exact);
+            }
+            let f = p.functional(&self.x).min(hi);
+            let gain = if f > best { f - best } else { 0.0 };
+            best = best.max(f);
+            let margin = p.margin(hi);
+            if hi - best.max(failed - margin) <= TOLERANCE * hi + 2.0 * margin {
+                break;
+            }
+            // The functional converges at least linearly: its last gain estimates its error.
+            let base = best.max(failed);
+            let step = boost * gain.max(2.0 * margin + 0.25 * TOLERANCE * hi);
+            let candidate = base + step.min(0.5 * (hi - base));
+            if self.spare.factor(&p.at(candidate), exact) {
+                std::mem::swap(&mut self.factor, &mut self.spare);
+                hi = candidate;
+                boost = 1.0;
+            } else {
+                failed = candidate;
+                boost *= 4.0;
+            }
+        }
+        if rows == exact {
+            return hi;
+        }
+        // A longer ladder: its root is at least the 2000-leader one's, and in practice only
+        // a few 1e-6 above it (module docs). Step up until the whole ladder passes.
+        let mut excess = FIRST_EXCESS;
+        for _ in 0..64 {
+            let candidate = hi * (1.0 + excess);
+            if is_positive_definite(&p.at(candidate), rows) {
+                return candidate;
+            }
+            excess *= 4.0;
+        }
+        f64::NAN
+    }
+}
+
+/// The start of inverse iteration, one [`RowVector`] per row: deterministic, with components
+/// in every mode (no symmetry), and alternating in sign from row to row, since the top modes
+/// of a chain of springs are its zig-zag ones (this halves the iterations for long ladders).
+fn start_vector(rows: usize) -> Vec<RowVector> {
+    let f = |k: usize| {
+        let t = k as f64;
+        Vec2::new((1.0 + 0.7548776662 * t).sin() + 0.3, (2.0 + 0.5698402910 * t).cos() - 0.2)
+    };
+    (0..rows)
+        .map(|r| {
+            let (a, b) = (f(2 * r), f(2 * r + 1));
+            let sign = if r % 2 == 0 { 1.0 } else { -1.0 };
+            RowVector::new(a.x, a.y, b.x, b.y) * sign
         })
         .collect()
-}
-
-fn dot(u: &[Vec2], w: &[Vec2]) -> f64 {
-    u.iter().zip(w).map(|(x, y)| x.dot(y)).sum()
-}
-
-/// λ_max of a symmetric PSD operator by the Lanczos process (no re-orthogonalisation: lost
-/// orthogonality only duplicates converged Ritz values, and every Ritz value stays below
-/// λ_max). The largest eigenvalue of the tridiagonal matrix comes from Sturm-sequence
-/// bisection. Buffers are allocated once, at construction of the network.
-#[derive(Debug)]
-struct Lanczos {
-    q_prev: Vec<Vec2>,
-    q: Vec<Vec2>,
-    w: Vec<Vec2>,
-    tmp: Vec<Vec2>,
-    alpha: Vec<f64>,
-    beta: Vec<f64>,
-}
-
-impl Lanczos {
-    fn new(n: usize) -> Self {
-        let z = vec![Vec2::zeros(); n];
-        Self { q_prev: z.clone(), q: z.clone(), w: z.clone(), tmp: z, alpha: Vec::new(), beta: Vec::new() }
-    }
-
-    /// λ_max(a K + b C).
-    fn lambda_max(&mut self, ops: &LinearisedOperators, a: f64, b: f64) -> f64 {
-        // Exact arithmetic would stop at the dimension; allow a little beyond it.
-        let dim = 2 * ops.leader_count();
-        let max_steps = dim + 16;
-        self.q = start_vector(ops.leader_count());
-        let nq = dot(&self.q, &self.q).sqrt();
-        self.q.iter_mut().for_each(|x| *x /= nq);
-        self.q_prev.iter_mut().for_each(|x| *x = Vec2::zeros());
-        self.alpha.clear();
-        self.beta.clear();
-        let mut beta_prev = 0.0;
-        let (mut theta, mut stable_checks) = (f64::NEG_INFINITY, 0);
-        for j in 0..max_steps {
-            ops.apply_combination(a, b, &self.q, &mut self.tmp, &mut self.w);
-            let alpha = dot(&self.q, &self.w);
-            for i in 0..self.w.len() {
-                self.w[i] -= alpha * self.q[i] + beta_prev * self.q_prev[i];
-            }
-            let beta = dot(&self.w, &self.w).sqrt();
-            self.alpha.push(alpha);
-            let last = j + 1 == max_steps || !beta.is_finite() || beta <= 1e-13 * alpha.abs().max(beta_prev);
-            if j % 8 == 7 || last {
-                let t = tridiagonal_max(&self.alpha, &self.beta);
-                if (t - theta).abs() <= 1e-14 * t.abs() {
-                    stable_checks += 1;
-                } else {
-                    stable_checks = 0;
-                }
-                theta = t;
-                if stable_checks >= 2 || last {
-                    break;
-                }
-            }
-            self.beta.push(beta);
-            beta_prev = beta;
-            std::mem::swap(&mut self.q_prev, &mut self.q);
-            for i in 0..self.w.len() {
-                self.q[i] = self.w[i] / beta;
-            }
-        }
-        theta.max(0.0)
-    }
-}
-
-/// Largest eigenvalue of the symmetric tridiagonal matrix with diagonal `a` and
-/// off-diagonal `b` (`b.len() ≥ a.len() − 1`; extra entries ignored), by bisection on the
-/// Sturm count.
-fn tridiagonal_max(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let off = |i: usize| if i < n - 1 { b[i].abs() } else { 0.0 };
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for i in 0..n {
-        let r = off(i) + if i > 0 { off(i - 1) } else { 0.0 };
-        lo = lo.min(a[i] - r);
-        hi = hi.max(a[i] + r);
-    }
-    // count(x) = number of eigenvalues < x.
-    let count = |x: f64| {
-        let mut c = 0usize;
-        let mut d = 1.0;
-        for i in 0..n {
-            let b2 = if i > 0 { b[i - 1] * b[i - 1] } else { 0.0 };
-            d = a[i] - x - if i > 0 { b2 / d } else { 0.0 };
-            if d == 0.0 {
-                d = -f64::MIN_POSITIVE.sqrt();
-            }
-            if d < 0.0 {
-                c += 1;
-            }
-        }
-        c
-    };
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi || hi - lo <= 1e-16 * hi.abs() {
-            break;
-        }
-        if count(mid) == n { hi = mid } else { lo = mid }
-    }
-    hi
 }
 
 #[cfg(test)]
@@ -355,15 +475,34 @@ mod tests {
     }
 
     #[test]
-    fn tridiagonal_max_matches_closed_form() {
-        // tridiag(−1, 2, −1) of size n: λ_max = 2 − 2 cos(nπ/(n+1)).
-        for n in [1usize, 2, 5, 50] {
-            let a = vec![2.0; n];
-            let b = vec![-1.0; n];
-            let exact = 2.0 - 2.0 * (n as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos();
-            assert!((tridiagonal_max(&a, &b) - exact).abs() < 1e-12, "n = {n}");
+    fn parameters_that_overflow_the_analysis_give_nan_limits_promptly() {
+        // `validate` rejects all of these; `compute` must still neither panic nor hang.
+        let d = LeadersConfig::default();
+        for (cfg, what) in [
+            (LeadersConfig { mass_kg: 1e-308, ..d }, "mass_kg = 1e-308"),
+            (LeadersConfig { stiffness: 1e308, ..d }, "stiffness = 1e308"),
+            (LeadersConfig { damping: 1e308, ..d }, "damping = 1e308"),
+            (LeadersConfig { tracking_servo: f64::INFINITY, ..d }, "tracking_servo = inf"),
+            (LeadersConfig { mass_kg: f64::NAN, ..d }, "mass_kg = NaN"),
+        ] {
+            for count in [10, 4000] {
+                let s = StabilityLimits::compute(&Ladder::new(count, 1.0).unwrap(), &cfg);
+                for limit in [s.semi_implicit_euler_s, s.rk4_s] {
+                    assert!(limit.is_nan() || (limit.is_finite() && limit > 0.0), "{what}, M = {count}: {s:?}");
+                }
+            }
         }
-        assert_eq!(tridiagonal_max(&[], &[]), 0.0);
+        // Without any stiffness or damping there is no limit.
+        let free = LeadersConfig {
+            stiffness: 0.0,
+            damping: 0.0,
+            friction: 0.0,
+            tracking_servo: 0.0,
+            orienting_gain: 0.0,
+            ..d
+        };
+        let s = StabilityLimits::compute(&Ladder::new(10, 1.0).unwrap(), &free);
+        assert_eq!((s.semi_implicit_euler_s, s.rk4_s), (f64::INFINITY, f64::INFINITY), "{s:?}");
     }
 
     #[test]

@@ -85,3 +85,43 @@ fn config_bad_values_give_invalid_key_naming_the_key() {
     assert_eq!(err.key, "safe_distance_m");
     assert!(err.message.contains("must be < sensing_range_m (0.8), got 1"), "{}", err.message);
 }
+
+/// The keys that enter the stability limit are bounded so that it is a finite positive
+/// number: values beyond the bounds name their key (short numbers), values at them give a
+/// finite limit, and the largest ladder starts promptly.
+#[test]
+fn config_values_that_would_overflow_the_stability_limit_name_their_key() {
+    let start = herd_core::Pose2 { position: herd_core::Vec2::zeros(), heading_rad: 0.0 };
+    let build = |cfg: &LeadersConfig| {
+        let mut rng = herd_core::rng::seeded_stream(0, herd_core::rng::Stream::LeaderInit);
+        LeaderNetwork::new(cfg, start, &mut rng)
+    };
+    let d = LeadersConfig::default();
+    for (cfg, key, message) in [
+        (LeadersConfig { mass_kg: 1e-308, ..d }, "mass_kg", "or the stability limit overflows, got 1e-308"),
+        (LeadersConfig { stiffness: 1e308, ..d }, "stiffness", "must be <= 1e12 N/m, got 1e308"),
+        (LeadersConfig { damping: 1e308, ..d }, "damping", "must be <= 1e12 N·s/m, got 1e308"),
+        (LeadersConfig { spacing_m: 1e308, ..d }, "spacing_m", "must be <= 10000 m, got 1e308"),
+    ] {
+        match build(&cfg) {
+            Err(LeaderError::Config(k)) => {
+                assert_eq!(k.key, key, "{k}");
+                assert!(k.message.contains(message), "{k}");
+            }
+            other => panic!("{key}: expected a config error, got {other:?}"),
+        }
+    }
+    for cfg in [
+        LeadersConfig { mass_kg: 1e-6, stiffness: 1e12, damping: 1e12, friction: 1e12, orienting_gain: 1e12, ..d },
+        LeadersConfig { mass_kg: 1e-6, tracking_servo: 1e6, tracking_gain: 1e6, ..d },
+        LeadersConfig { mass_kg: 1e6, stiffness: 1e-6, damping: 0.0, friction: 0.0, tracking_servo: 0.0, ..d },
+        LeadersConfig { spacing_m: 1e4, ..d },
+        LeadersConfig { count: herd_leaders::config::MAX_LEADERS, ..d },
+    ] {
+        let net = build(&cfg).unwrap();
+        for integrator in [IntegratorKind::SemiImplicitEuler, IntegratorKind::Rk4] {
+            let limit = net.stability_limits().limit_s(integrator);
+            assert!(limit.is_finite() && limit > 0.0, "{cfg:?}: {:?}", net.stability_limits());
+        }
+    }
+}

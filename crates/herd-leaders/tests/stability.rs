@@ -1,31 +1,19 @@
 //! The time-step limit: its value against the exact spectral limit of the linearised
-//! amplification matrix, rejection of larger steps, and RK4 against semi-implicit Euler.
+//! amplification matrix and against independent references (dense eigen-solves, a converged
+//! Lanczos process) from 4 to 10⁵ leaders, random configurations, rejection of larger steps,
+//! and RK4 against semi-implicit Euler.
 
 mod common;
+#[path = "stability/reference.rs"]
+mod reference;
 use common::*;
 use herd_core::Vec2;
-use herd_leaders::{DamperKind, IntegratorKind, LeaderError, LeadersConfig, LinearisedOperators};
+use herd_leaders::{
+    DamperKind, IntegratorKind, Ladder, LeaderError, LeadersConfig, LinearisedOperators, StabilityLimits,
+};
 use nalgebra::DMatrix;
-
-/// Dense K and C (2M × 2M) from the sparse operators.
-fn dense(ops: &LinearisedOperators) -> (DMatrix<f64>, DMatrix<f64>) {
-    let m = ops.leader_count();
-    let n = 2 * m;
-    let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-    let mut u = vec![Vec2::zeros(); m];
-    let (mut ku, mut cu) = (vec![Vec2::zeros(); m], vec![Vec2::zeros(); m]);
-    for j in 0..n {
-        u.iter_mut().for_each(|x| *x = Vec2::zeros());
-        u[j / 2][j % 2] = 1.0;
-        ops.apply_stiffness(&u, &mut ku);
-        ops.apply_damping(&u, &mut cu);
-        for i in 0..n {
-            k[(i, j)] = ku[i / 2][i % 2];
-            c[(i, j)] = cu[i / 2][i % 2];
-        }
-    }
-    (k, c)
-}
+use proptest::prelude::*;
+use reference::{dense, dense_limits, lanczos_limits};
 
 /// Spectral radius of the semi-implicit Euler amplification matrix for ẍ = −Kx − Cẋ:
 /// x' = (I − h²K) x + h (I − hC) v,  v' = −hK x + (I − hC) v.
@@ -151,4 +139,143 @@ fn rk4_and_semi_implicit_euler_agree_on_a_short_run() {
     // non-smooth sensing saturation and the once-per-step reference sample.
     assert!(d_euler < 1e-3 && d_euler > 0.0, "{d_euler}");
     assert!(d_rk4 < 1e-4 && d_rk4 < d_euler, "{d_rk4}");
+}
+
+fn limits(cfg: &LeadersConfig) -> StabilityLimits {
+    StabilityLimits::compute(&Ladder::new(cfg.count, cfg.spacing_m).unwrap(), cfg)
+}
+
+fn operators(cfg: &LeadersConfig) -> LinearisedOperators {
+    LinearisedOperators::at_rest(&Ladder::new(cfg.count, cfg.spacing_m).unwrap(), cfg)
+}
+
+/// The bounds are certified: λ_K and λ_C never below the dense eigen-solver's, the limit never
+/// above the dense solution of λ_max(h²K + 2hC) = 4, and each within 1e-12 of it.
+#[test]
+fn stability_limit_is_certified_and_within_1e_12_of_the_dense_one_up_to_64_leaders() {
+    let mut worst: f64 = 0.0;
+    for count in [4, 6, 8, 10, 12, 16, 20, 32, 48, 64] {
+        for (damper, stiffness, tracking_servo) in
+            [(DamperKind::Isotropic, 200.0, 5.0), (DamperKind::Axial, 200.0, 5.0), (DamperKind::Isotropic, 3e4, 80.0)]
+        {
+            let cfg = LeadersConfig { count, damper, stiffness, tracking_servo, ..Default::default() };
+            let (k, c) = dense(&operators(&cfg));
+            let (lk, lc, h) = dense_limits(&k, &c);
+            let s = limits(&cfg);
+            let case = format!("M = {count}, {damper:?}, κ = {stiffness}, k_v = {tracking_servo}: {s:?}");
+            assert!(s.lambda_stiffness >= lk && s.lambda_stiffness <= lk * (1.0 + 1e-12), "{case}, dense λ_K {lk}");
+            assert!(s.lambda_damping >= lc && s.lambda_damping <= lc * (1.0 + 1e-12), "{case}, dense λ_C {lc}");
+            let semi = s.semi_implicit_euler_s;
+            assert!(semi <= h && semi >= h * (1.0 - 1e-12), "{case}, dense limit {h}");
+            assert!(s.rk4_s <= 2.6 / lk.sqrt().max(lc), "{case}");
+            worst = worst.max(1.0 - semi / h);
+        }
+    }
+    eprintln!("largest relative shortfall of the semi-implicit limit: {worst:.2e}");
+}
+
+/// The same against the crate's former method (Lanczos, converged; regula falsi in h), from
+/// 100 to 2000 leaders.
+#[test]
+fn stability_limit_agrees_with_a_converged_lanczos_process_up_to_2000_leaders() {
+    for (count, damper) in [(100, DamperKind::Isotropic), (400, DamperKind::Axial), (2000, DamperKind::Isotropic)] {
+        let cfg = LeadersConfig { count, damper, ..Default::default() };
+        let (lk, lc, h) = lanczos_limits(&operators(&cfg));
+        let s = limits(&cfg);
+        let case = format!("M = {count}, {damper:?}: {s:?} vs Lanczos ({lk}, {lc}, {h})");
+        // Ritz values are lower bounds, so the certified λ are above them, and the Lanczos
+        // limit is slightly above the true one (which ours is below).
+        assert!(s.lambda_stiffness >= lk && s.lambda_stiffness <= lk * (1.0 + 1e-11), "{case}");
+        assert!(s.lambda_damping >= lc && s.lambda_damping <= lc * (1.0 + 1e-11), "{case}");
+        assert!(s.semi_implicit_euler_s <= h && s.semi_implicit_euler_s >= h * (1.0 - 1e-11), "{case}");
+    }
+}
+
+/// Longer ladders: the root grows with M (interlacing), so each limit is at most the
+/// 2000-leader one; and it is within 1e-4 of it, hence of the exact one. 10⁵ leaders compute
+/// (in about 40 ms in release) and agree with 2·10⁴.
+#[test]
+fn stability_limit_of_long_ladders_is_within_1e_4_of_the_2000_leader_one() {
+    for base in [
+        LeadersConfig::default(),
+        LeadersConfig { damper: DamperKind::Axial, stiffness: 900.0, ..Default::default() },
+        // A head servo strong enough that λ_C is a head mode above the bulk.
+        LeadersConfig { tracking_servo: 200.0, orienting_gain: 2000.0, ..Default::default() },
+    ] {
+        let exact = limits(&LeadersConfig { count: 2000, ..base });
+        let mut previous = exact;
+        for count in [2002, 4000, 20_000, 100_000] {
+            let s = limits(&LeadersConfig { count, ..base });
+            let case = format!("M = {count}: {s:?}, M = 2000: {exact:?}");
+            for (long, short, larger_is_safe) in [
+                (s.lambda_stiffness, exact.lambda_stiffness, true),
+                (s.lambda_damping, exact.lambda_damping, true),
+                (s.semi_implicit_euler_s, exact.semi_implicit_euler_s, false),
+                (s.rk4_s, exact.rk4_s, false),
+            ] {
+                assert!(long.is_finite() && long > 0.0, "{case}");
+                if larger_is_safe {
+                    assert!(long >= short && long <= short * (1.0 + 1e-4), "{case}");
+                } else {
+                    assert!(long <= short && long >= short * (1.0 - 1e-4), "{case}");
+                }
+            }
+            assert!((s.semi_implicit_euler_s / previous.semi_implicit_euler_s - 1.0).abs() < 1e-4, "{case}");
+            previous = s;
+        }
+    }
+}
+
+/// A valid configuration with the keys that enter the limit drawn over (most of) their
+/// accepted ranges, log-uniformly.
+fn random_config() -> impl Strategy<Value = LeadersConfig> {
+    let log = |lo: f64, hi: f64| (lo.log10()..hi.log10()).prop_map(|e| 10f64.powf(e));
+    let gain = move |lo: f64, hi: f64| prop_oneof![1 => Just(0.0), 4 => log(lo, hi)];
+    (
+        (2usize..=20).prop_map(|r| 2 * r),
+        log(1e-3, 1e3),
+        log(1e-2, 1e8),
+        gain(1e-3, 1e6),
+        gain(1e-3, 1e3),
+        gain(1e-3, 1e3),
+        gain(1e-3, 1e2),
+        gain(1e-2, 1e5),
+        prop_oneof![Just(DamperKind::Isotropic), Just(DamperKind::Axial)],
+    )
+        .prop_map(
+            |(count, mass_kg, stiffness, damping, friction, tracking_servo, tracking_gain, orienting_gain, damper)| {
+                LeadersConfig {
+                    count,
+                    mass_kg,
+                    stiffness,
+                    damping,
+                    friction,
+                    tracking_servo,
+                    tracking_gain,
+                    orienting_gain,
+                    damper,
+                    ..Default::default()
+                }
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Over random valid configurations both limits are finite, positive, and never above the
+    /// dense ones (and within 1e-12 of the semi-implicit one).
+    #[test]
+    fn stability_limit_is_finite_positive_and_safe_for_random_configs(cfg in random_config()) {
+        prop_assert!(cfg.validate().is_ok());
+        let s = limits(&cfg);
+        let (k, c) = dense(&operators(&cfg));
+        let (lk, lc, h) = dense_limits(&k, &c);
+        for limit in [s.semi_implicit_euler_s, s.rk4_s] {
+            prop_assert!(limit.is_finite() && limit > 0.0, "{s:?}");
+        }
+        prop_assert!(s.semi_implicit_euler_s <= h * (1.0 + 1e-14), "{s:?} vs dense {h}");
+        prop_assert!(s.semi_implicit_euler_s >= h * (1.0 - 1e-12), "{s:?} vs dense {h}");
+        prop_assert!(s.rk4_s <= 2.6 / lk.sqrt().max(lc) * (1.0 + 1e-14), "{s:?} vs dense ({lk}, {lc})");
+    }
 }
