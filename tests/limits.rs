@@ -148,6 +148,33 @@ fn absurd_values_are_rejected_at_their_line() {
         // Tiny and huge values print short.
         (format!("{BASE}[sim]\ndt_s = -1e-308\n"), vec![":8:1: key `sim.dt_s`", "got -1e-308"]),
         (BASE.replace("[goal]\n", "[goal]\nradius = 1e300\n"), vec![":6:1: key `goal.radius`", "got 1e300"]),
+        // serde's own messages too (it prints 1e308 with 309 digits).
+        (format!("{BASE}[leaders]\ncount = 1e308\n"), vec![":8:", "key `leaders.count`", "floating point `1e308`"]),
+        // Found by tests/mutations.rs: a seed TOML cannot write back (the batch panicked on it).
+        (
+            format!("{BASE}[sim]\nseed = 9223372036854775808\n"),
+            vec![":8:1: key `sim.seed`", "must be <= 9223372036854775807"],
+        ),
+        // The goal on the start (planning failed with exit 1).
+        (
+            BASE.replace("position = [10.0, 0.0]", "position = [0.0, 0.0]"),
+            vec![":6:1: key `goal.position`", "coincides with the start"],
+        ),
+        // Spacings that fold the meshes or overflow (blamed on init_perturbation_m, or exit 1).
+        (
+            format!("{BASE}[leaders]\nspacing_m = 1e-300\n"),
+            vec![":8:1: key `leaders.spacing_m`", "must be >= 0.001 m, got 1e-300"],
+        ),
+        (
+            format!("{BASE}[leaders]\nspacing_m = 1e308\n"),
+            vec![":8:1: key `leaders.spacing_m`", "must be <= 10000 m, got 1e308"],
+        ),
+        // Planner lengths beyond any world.
+        (format!("{BASE}[planner]\nmargin_m = 1e9\n"), vec![":8:1: key `planner.margin_m`", "got 1e9"]),
+        (
+            format!("{BASE}[planner]\nmax_smoothing_iterations = 18446744073709551615\n"),
+            vec![":8:1: key `planner.max_smoothing_iterations`"],
+        ),
     ];
     for (i, (text, fragments)) in cases.iter().enumerate() {
         let path = file(dir.path(), &format!("case{i}.toml"), text);
@@ -205,7 +232,7 @@ fn a_shard_of_a_million_run_sweep_expands_only_its_runs() {
     );
     let path = file(dir.path(), "huge.toml", &huge);
     let out = herd(&["batch", path.to_str().unwrap(), "--shard", "0/1000"], &[]);
-    assert_rejected(&out, &["huge.toml:2:2: key `sweep`", "more than the 10000000 runs"], "huge sweep");
+    assert_rejected(&out, &["huge.toml:2:2: key `sweep`", "more than the 1000000 runs"], "huge sweep");
 }
 
 /// Case 5: a ladder of 100 000 leaders (allowed) is checked in bounded time: the stability
@@ -213,9 +240,10 @@ fn a_shard_of_a_million_run_sweep_expands_only_its_runs() {
 #[test]
 fn a_huge_ladder_is_checked_without_hanging() {
     let dir = tempfile::tempdir().unwrap();
-    let text = "[world]\nbounds = [[-60000.0, -10.0], [1000.0, 10.0]]\n[start]\nposition = [0.0, 0.0]\n[goal]\n\
-                position = [900.0, 0.0]\n[planner]\nkind = \"straight\"\n[leaders]\ncount = 100000\nspacing_m = 0.5\n\
-                [followers]\ncount = 10\n[output]\nfigures = false\nreplay = false\n";
+    // The ladder trails 25 km behind the start, outside the bounds (not obstacles for leaders).
+    let text = &format!(
+        "{BASE}[leaders]\ncount = 100000\nspacing_m = 0.5\n[followers]\ncount = 10\n[output]\nfigures = false\nreplay = false\n"
+    );
     let path = file(dir.path(), "long-ladder.toml", text);
     let started = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_herd"))

@@ -68,6 +68,17 @@ impl fmt::Display for Short {
     }
 }
 
+/// A count held in an `f64` as a message prints it: the whole number up to 10¹⁵
+/// (`6000000000`), [`Short`] beyond (`1.845e19`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Count(pub f64);
+
+impl fmt::Display for Count {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_finite() && self.0.abs() < 1e15 { write!(f, "{:.0}", self.0) } else { Short(self.0).fmt(f) }
+    }
+}
+
 /// Fails with an [`InvalidKey`] unless `value` is finite.
 pub fn require_finite(key: &str, value: f64) -> Result<(), InvalidKey> {
     if value.is_finite() {

@@ -1,7 +1,7 @@
 //! The layer-1 seam: a path planner turns a world, a start and a goal into a collision-free
 //! polyline. Smoothing and the time law are applied afterwards, the same for every planner.
 
-use crate::error::Short;
+use crate::error::{Count, Short};
 use crate::geom::{Aabb2, Vec2};
 use crate::reference::SplineError;
 use crate::world::World;
@@ -82,8 +82,9 @@ pub enum Blocked {
 pub enum Unreachable {
     /// No free grid cell near an end can be reached from it in a straight line.
     #[error(
-        "no free grid cell near the {end} ({x}, {y}) is visible from it (the grid keeps {inflation_m:.4} m from \
-         obstacles at resolution_m = {resolution_m}); the free space around it is too narrow for the clearance"
+        "no free grid cell near the {end} ({}, {}) is visible from it (the grid keeps {} m from obstacles at \
+         resolution_m = {}); the free space around it is too narrow for the clearance",
+        Short(*x), Short(*y), Short(*inflation_m), Short(*resolution_m)
     )]
     NoCellNearEnd {
         /// Which end.
@@ -100,7 +101,8 @@ pub enum Unreachable {
     /// A path exists without clearance, but every route passes a gap that is too narrow.
     #[error(
         "world too narrow for the clearance: a path exists without clearance, but every route passes a \
-         gap narrower than 2·(clearance_m + margin_m) = {needed_m} m (plus up to one cell of {resolution_m} m)"
+         gap narrower than 2·(clearance_m + margin_m) = {} m (plus up to one cell of {} m)",
+        Short(*needed_m), Short(*resolution_m)
     )]
     TooNarrow {
         /// 2·(clearance_m + margin_m), metres.
@@ -138,7 +140,7 @@ pub enum GridError {
     #[error(
         "a {}×{} grid ({} cells) for a {} m × {} m world at resolution_m = {} exceeds the limit of {max_cells} \
          cells; use a coarser resolution",
-        Short(*nx), Short(*ny), Short(*cells), Short(*extent_x_m), Short(*extent_y_m), Short(*resolution_m)
+        Count(*nx), Count(*ny), Count(*cells), Short(*extent_x_m), Short(*extent_y_m), Short(*resolution_m)
     )]
     TooLarge {
         /// Columns (a float: the count may not fit an integer).

@@ -8,30 +8,12 @@
 //! `-- --count M` computes the ladder of M leaders once, untimed apart from the table (for
 //! `valgrind --tool=callgrind`: one call of `StabilityLimits::compute`).
 
-use herd_core::Vec2;
 use herd_leaders::{Ladder, LeadersConfig, LinearisedOperators, StabilityLimits};
-use nalgebra::DMatrix;
 use std::time::Instant;
 
 fn dense_lambda(ops: &LinearisedOperators, stiffness: bool) -> f64 {
-    let m = ops.leader_count();
-    let n = 2 * m;
-    let mut a = DMatrix::zeros(n, n);
-    let mut u = vec![Vec2::zeros(); m];
-    let mut out = vec![Vec2::zeros(); m];
-    for j in 0..n {
-        u.iter_mut().for_each(|x| *x = Vec2::zeros());
-        u[j / 2][j % 2] = 1.0;
-        if stiffness {
-            ops.apply_stiffness(&u, &mut out);
-        } else {
-            ops.apply_damping(&u, &mut out);
-        }
-        for i in 0..n {
-            a[(i, j)] = out[i / 2][i % 2];
-        }
-    }
-    a.symmetric_eigenvalues().max()
+    let (k, c) = ops.dense();
+    if stiffness { k } else { c }.symmetric_eigenvalues().max()
 }
 
 /// Median wall time of `repeats` (≥ 1) calls, after one warm-up call unless `repeats` is 1,

@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 /// Largest accepted `count` (a guard against absurd allocations from a typo).
 pub const MAX_LEADERS: usize = 1_000_000;
 
+/// Smallest accepted `spacing_m`, metres: below it the meshes' corner cross products
+/// (spacing²) approach the round-off of positions of a world ±10⁶ m wide.
+pub const MIN_SPACING_M: f64 = 1e-3;
+
 /// Largest accepted `spacing_m`, metres: a ladder of [`MAX_LEADERS`] is then at most 5·10⁹ m
 /// long, and every position and product of positions the monitors form stays finite.
 pub const MAX_SPACING_M: f64 = 1e4;
@@ -137,6 +141,12 @@ impl LeadersConfig {
             return Err(InvalidKey::new("count", format!("must be <= {MAX_LEADERS}, got {}", self.count)));
         }
         require_positive("spacing_m", self.spacing_m)?;
+        if self.spacing_m < MIN_SPACING_M {
+            return Err(InvalidKey::new(
+                "spacing_m",
+                format!("must be >= {} m, got {}", Short(MIN_SPACING_M), Short(self.spacing_m)),
+            ));
+        }
         require_at_most("spacing_m", self.spacing_m, MAX_SPACING_M, "m")?;
         require_positive("mass_kg", self.mass_kg)?;
         let (lightest, heaviest) = MASS_RANGE_KG;
@@ -178,7 +188,11 @@ impl LeadersConfig {
         if self.safe_distance_m >= self.sensing_range_m {
             return Err(InvalidKey::new(
                 "safe_distance_m",
-                format!("must be < sensing_range_m ({}), got {}", self.sensing_range_m, self.safe_distance_m),
+                format!(
+                    "must be < sensing_range_m ({}), got {}",
+                    Short(self.sensing_range_m),
+                    Short(self.safe_distance_m)
+                ),
             ));
         }
         Ok(())

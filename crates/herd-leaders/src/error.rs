@@ -41,7 +41,9 @@ pub enum LeaderError {
     /// A mesh of the initial (or given) state is not strictly convex and counter-clockwise.
     #[error(
         "mesh {mesh} (leaders {corners:?}, 1-based) is not strictly convex counter-clockwise: \
-         min corner cross = {min_corner_cross}, signed area = {signed_area}"
+         min corner cross = {} m², signed area = {} m²",
+        herd_core::error::Short(*min_corner_cross),
+        herd_core::error::Short(*signed_area)
     )]
     NonConvexMesh {
         /// Mesh number h, 1-based.

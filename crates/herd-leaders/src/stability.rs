@@ -153,6 +153,27 @@ impl LinearisedOperators {
         self.m
     }
 
+    /// K and C as dense 2M × 2M matrices (index `2·leader + axis`), by applying the sparse
+    /// operators to unit vectors: O(M²) memory, for small ladders, tests and examples.
+    pub fn dense(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        let m = self.leader_count();
+        let n = 2 * m;
+        let (mut k, mut c) = (nalgebra::DMatrix::zeros(n, n), nalgebra::DMatrix::zeros(n, n));
+        let mut u = vec![Vec2::zeros(); m];
+        let (mut ku, mut cu) = (vec![Vec2::zeros(); m], vec![Vec2::zeros(); m]);
+        for j in 0..n {
+            u.iter_mut().for_each(|x| *x = Vec2::zeros());
+            u[j / 2][j % 2] = 1.0;
+            self.apply_stiffness(&u, &mut ku);
+            self.apply_damping(&u, &mut cu);
+            for i in 0..n {
+                k[(i, j)] = ku[i / 2][i % 2];
+                c[(i, j)] = cu[i / 2][i % 2];
+            }
+        }
+        (k, c)
+    }
+
     /// `out = K u` (1/s² · m).
     pub fn apply_stiffness(&self, u: &[Vec2], out: &mut [Vec2]) {
         let p = &self.p;

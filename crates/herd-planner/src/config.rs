@@ -5,7 +5,7 @@
 
 use crate::registry::PlannerRegistry;
 use herd_core::InvalidKey;
-use herd_core::error::{require_non_negative, require_positive};
+use herd_core::error::{MAX_COORDINATE_M, Short, require_length, require_non_negative, require_positive};
 use serde::{Deserialize, Serialize};
 
 /// `[planner]`: which planner, its grid, the clearance, and the time law of the reference.
@@ -94,6 +94,8 @@ impl PotentialFieldConfig {
         require_positive("attractive_gain", self.attractive_gain)?;
         require_non_negative("repulsive_gain", self.repulsive_gain)?;
         require_non_negative("influence_m", self.influence_m)?;
+        require_at_most("influence_m", self.influence_m, MAX_COORDINATE_M)?;
+        require_count("escape_budget_cells", self.escape_budget_cells)?;
         Ok(())
     }
 }
@@ -114,12 +116,33 @@ impl PlannerConfig {
 
     /// Checks everything except `kind` (used by planners built directly, not by name).
     pub fn validate_parameters(&self) -> Result<(), InvalidKey> {
-        require_positive("resolution_m", self.resolution_m)?;
+        require_length("resolution_m", self.resolution_m)?;
         require_non_negative("clearance_m", self.clearance_m)?;
+        require_at_most("clearance_m", self.clearance_m, MAX_COORDINATE_M)?;
         require_non_negative("margin_m", self.margin_m)?;
+        require_at_most("margin_m", self.margin_m, MAX_COORDINATE_M)?;
+        require_count("max_smoothing_iterations", self.max_smoothing_iterations)?;
         require_positive("speed_mps", self.speed_mps)?;
         require_non_negative("ramp_time_s", self.ramp_time_s)?;
         self.potential_field.validate().map_err(|e| e.within("potential_field"))
+    }
+}
+
+/// Fails unless `value` ≤ `max` (a length is limited like a coordinate, `MAX_COORDINATE_M`).
+fn require_at_most(key: &str, value: f64, max: f64) -> Result<(), InvalidKey> {
+    if value <= max {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be <= {} m, got {}", Short(max), Short(value))))
+    }
+}
+
+/// Fails unless a count fits the TOML integers the resolved scenario is written with (≤ 2⁶³ − 1).
+fn require_count(key: &str, value: usize) -> Result<(), InvalidKey> {
+    if i64::try_from(value).is_ok() {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be <= {}, got {value}", i64::MAX)))
     }
 }
 

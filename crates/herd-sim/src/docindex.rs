@@ -105,7 +105,7 @@ impl DocIndex {
         ScenarioError::Parse {
             location: Location { path: path.to_owned(), line_col: offset.map(|o| self.line_col(o)) },
             key,
-            message: e.message().trim().to_owned(),
+            message: shorten_numbers(e.message().trim()),
         }
     }
 
@@ -130,6 +130,27 @@ impl DocIndex {
             _ => key,
         })
     }
+}
+
+/// `s` with every decimal number of more than 17 digits (serde prints `1e308` as 309 of them)
+/// written short ([`herd_core::error::Short`]).
+pub(crate) fn shorten_numbers(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        out.push_str(&rest[..start]);
+        let tail = &rest[start..];
+        let end = tail.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(tail.len());
+        let number = tail[..end].trim_end_matches('.');
+        let digits = number.chars().filter(char::is_ascii_digit).count();
+        match number.parse::<f64>() {
+            Ok(x) if digits > 17 => out.push_str(&herd_core::error::Short(x).to_string()),
+            _ => out.push_str(number),
+        }
+        rest = &tail[number.len()..];
+    }
+    out.push_str(rest);
+    out
 }
 
 fn walk_table(table: &DeTable<'_>, prefix: Option<&KeyPath>, out: &mut Vec<(KeyPath, Range<usize>)>) {
@@ -164,6 +185,16 @@ mod tests {
 
     fn key(s: &str) -> KeyPath {
         s.parse().unwrap()
+    }
+
+    #[test]
+    fn long_numbers_are_shortened() {
+        let huge = format!("invalid type: floating point `{}`, expected usize", 1e308);
+        assert_eq!(shorten_numbers(&huge), "invalid type: floating point `1e308`, expected usize");
+        let tiny = format!("got {} at 3:14", 1e-300);
+        assert_eq!(shorten_numbers(&tiny), "got 1e-300 at 3:14");
+        assert_eq!(shorten_numbers("line 12, 0.25 m, 18446744073709551615."), "line 12, 0.25 m, 1.845e19.");
+        assert_eq!(shorten_numbers("no digits"), "no digits");
     }
 
     #[test]

@@ -32,6 +32,14 @@ pub fn plan(
         PlanError::Grid(GridError::TooLarge { .. } | GridError::BadResolution { .. }) => {
             SimError::Invalid(InvalidKey::new("planner.resolution_m", e.to_string()))
         }
+        // An end that is not free (outside, inside an obstacle, too close, or the goal on the
+        // start) is the scenario's point, whichever planner noticed it.
+        PlanError::StartBlocked { reason, .. } => {
+            SimError::Invalid(InvalidKey::new("start.position", reason.to_string()))
+        }
+        PlanError::GoalBlocked { reason, .. } => {
+            SimError::Invalid(InvalidKey::new("goal.position", reason.to_string()))
+        }
         _ => SimError::Plan(e),
     })
 }

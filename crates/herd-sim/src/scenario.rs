@@ -47,6 +47,10 @@ impl SimConfig {
         require_positive("t_max_s", self.t_max_s)?;
         require_positive("abort_strain", self.abort_strain)?;
         require_positive("goal_speed_mps", self.goal_speed_mps)?;
+        if i64::try_from(self.seed).is_err() {
+            // TOML integers are i64: a larger seed could not be written to scenario.toml.
+            return Err(InvalidKey::new("seed", format!("must be <= {}, got {}", i64::MAX, self.seed)));
+        }
         if self.dt_s > self.t_max_s {
             return Err(InvalidKey::new(
                 "dt_s",

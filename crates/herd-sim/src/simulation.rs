@@ -639,6 +639,7 @@ pub(crate) fn leader_start_key(e: &LeaderError) -> Option<InvalidKey> {
         LeaderError::TimeStepTooLarge { .. } => Some(InvalidKey::new("sim.dt_s", e.to_string())),
         LeaderError::StabilityUndefined { .. } => Some(InvalidKey::new("leaders.mass_kg", e.to_string())),
         LeaderError::Config(k) => Some(k.clone().within("leaders")),
+        // The rest ladder is convex: a folded initial mesh comes from the perturbation.
         LeaderError::NonConvexMesh { .. } => {
             Some(InvalidKey::new("leaders.init_perturbation_m", format!("initial state rejected: {e}")))
         }

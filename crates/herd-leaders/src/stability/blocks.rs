@@ -11,7 +11,6 @@
 use super::LinearisedOperators;
 use crate::config::LeadersConfig;
 use crate::topology::Ladder;
-use herd_core::Vec2;
 use nalgebra::{Matrix4, Vector4};
 
 /// One 4 × 4 block.
@@ -44,24 +43,10 @@ impl RowBlocks {
     pub fn of_ladder(leader_count: usize, params: &LeadersConfig) -> (Self, Self) {
         let m = if leader_count <= 4 { 4 } else { 6 };
         let ladder = Ladder::new(m, 1.0).expect("a 4- or 6-leader ladder of spacing 1 m is valid");
-        let ops = LinearisedOperators::at_rest(&ladder, params);
-        let n = 2 * m;
-        let (mut k, mut c) = (vec![0.0; n * n], vec![0.0; n * n]);
-        let mut u = vec![Vec2::zeros(); m];
-        let (mut ku, mut cu) = (vec![Vec2::zeros(); m], vec![Vec2::zeros(); m]);
-        for j in 0..n {
-            u.iter_mut().for_each(|x| *x = Vec2::zeros());
-            u[j / 2][j % 2] = 1.0;
-            ops.apply_stiffness(&u, &mut ku);
-            ops.apply_damping(&u, &mut cu);
-            for i in 0..n {
-                k[i * n + j] = ku[i / 2][i % 2];
-                c[i * n + j] = cu[i / 2][i % 2];
-            }
-        }
+        let (k, c) = LinearisedOperators::at_rest(&ladder, params).dense();
         let rows = m / 2;
-        let pick = |a: &[f64]| {
-            let block = |r: usize, s: usize| Block::from_fn(|i, j| a[(4 * r + i) * n + 4 * s + j]);
+        let pick = |a: &nalgebra::DMatrix<f64>| {
+            let block = |r: usize, s: usize| Block::from_fn(|i, j| a[(4 * r + i, 4 * s + j)]);
             Self {
                 head: block(0, 0),
                 mid: block(rows / 2, rows / 2),
@@ -305,27 +290,6 @@ mod tests {
         out
     }
 
-    fn dense_of_operators(ops: &LinearisedOperators, stiffness: bool) -> DMatrix<f64> {
-        let m = ops.leader_count();
-        let n = 2 * m;
-        let mut a = DMatrix::zeros(n, n);
-        let mut u = vec![Vec2::zeros(); m];
-        let mut out = vec![Vec2::zeros(); m];
-        for j in 0..n {
-            u.iter_mut().for_each(|x| *x = Vec2::zeros());
-            u[j / 2][j % 2] = 1.0;
-            if stiffness {
-                ops.apply_stiffness(&u, &mut out);
-            } else {
-                ops.apply_damping(&u, &mut out);
-            }
-            for i in 0..n {
-                a[(i, j)] = out[i / 2][i % 2];
-            }
-        }
-        a
-    }
-
     #[test]
     fn row_blocks_are_the_linearised_operators_of_every_ladder_length() {
         for damper in [DamperKind::Isotropic, DamperKind::Axial] {
@@ -334,7 +298,8 @@ mod tests {
                 let (k, c) = RowBlocks::of_ladder(count, &params);
                 let ops = LinearisedOperators::at_rest(&Ladder::new(count, spacing_m).unwrap(), &params);
                 for (blocks, stiffness) in [(k, true), (c, false)] {
-                    let want = dense_of_operators(&ops, stiffness);
+                    let (dense_k, dense_c) = ops.dense();
+                    let want = if stiffness { dense_k } else { dense_c };
                     let got = dense_of_blocks(&blocks, count / 2);
                     let err = (&want - &got).abs().max();
                     assert!(err <= 1e-12 * want.abs().max(), "M = {count}, {damper:?}, K: {stiffness}: {err}");

@@ -9,22 +9,7 @@ use nalgebra::DMatrix;
 
 /// Dense K and C (2M × 2M) from the sparse operators.
 pub fn dense(ops: &LinearisedOperators) -> (DMatrix<f64>, DMatrix<f64>) {
-    let m = ops.leader_count();
-    let n = 2 * m;
-    let (mut k, mut c) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-    let mut u = vec![Vec2::zeros(); m];
-    let (mut ku, mut cu) = (vec![Vec2::zeros(); m], vec![Vec2::zeros(); m]);
-    for j in 0..n {
-        u.iter_mut().for_each(|x| *x = Vec2::zeros());
-        u[j / 2][j % 2] = 1.0;
-        ops.apply_stiffness(&u, &mut ku);
-        ops.apply_damping(&u, &mut cu);
-        for i in 0..n {
-            k[(i, j)] = ku[i / 2][i % 2];
-            c[(i, j)] = cu[i / 2][i % 2];
-        }
-    }
-    (k, c)
+    ops.dense()
 }
 
 /// (λ_max(K), λ_max(C), the largest h with λ_max(h²K + 2hC) < 4) from dense eigen-solves,

@@ -46,7 +46,7 @@ struct BatchToml {
 }
 
 /// The most runs one batch file may expand to (`docs/cluster.md`).
-pub const MAX_BATCH_RUNS: usize = 10_000_000;
+pub const MAX_BATCH_RUNS: usize = 1_000_000;
 
 /// Reads, expands and validates a batch file: every run is parsed and checked (including the
 /// leader integrator's stability limit) before this returns. Names (`planner.kind`,
