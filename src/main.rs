@@ -134,7 +134,7 @@ fn bench(scenario: PathBuf, repeat: u32, t_max_s: Option<f64>) -> Result<()> {
     loaded.config.output.replay = false;
     if let Some(t) = t_max_s {
         // The override goes through the scenario's own validation (sim.t_max_s, its step count).
-        loaded.config.sim.t_max_s = t;
+        loaded.config.sim.t_max_s = herd_sim::scenario::TimeLimit::Seconds(t);
         loaded.config.validate().map_err(|e| {
             anyhow::Error::new(SimError::Invalid(e)).context(format!(
                 "{}: --t-max-s {}",
@@ -182,9 +182,10 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(t_max_s: f64) -> Self {
+    fn new() -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new((t_max_s * 1000.0).round() as u64);
+            // Sized at the first report (an "auto" time limit is known once the path is planned).
+            let bar = ProgressBar::new(1);
             bar.set_style(
                 ProgressStyle::with_template("{spinner} [{bar:40}] t = {msg} {elapsed_precise} eta {eta}")
                     .expect("valid template")
@@ -207,6 +208,7 @@ impl RunObserver for Progress {
     fn progress(&mut self, t_s: f64, t_max_s: f64, steps: u64) {
         if let Some(bar) = &self.bar {
             let rate = steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_length((t_max_s * 1000.0).round().max(1.0) as u64);
             bar.set_position((t_s * 1000.0).round() as u64);
             bar.set_message(format!("{t_s:.2}/{t_max_s:.1} s, {rate:.0} steps/s"));
         }
@@ -237,6 +239,16 @@ fn print_summary(report: &RunReport, dir: &Path) {
     outln!("  {:<28} {:>12}", "max strain (bound 0.1716)", format!("{:.4}", m.max_strain));
     outln!("  {:<28} {:>12}", "min leader clearance [m]", opt(m.min_leader_clearance_m));
     outln!("  {:<28} {:>12}", "max followers outside", m.max_followers_outside);
+    outln!("  {:<28} {:>12}", "max reference lag [m]", format!("{:.4}", m.reference_lag_max_m));
+    outln!("  {:<28} {:>12}", "min follower clearance [m]", opt(m.min_follower_clearance_m));
+    outln!("  {:<28} {:>12}", "max penetration [m]", format!("{:.4}", m.max_penetration_m));
+    if m.strain_bound_exceeded {
+        outln!(
+            "warning: the largest strain {:.4} exceeded the Lemma's bound e* = 0.1716: mesh convexity was not \
+             guaranteed (docs/MATH.md §3)",
+            m.max_strain
+        );
+    }
     outln!("outputs in {}", dir.display());
 }
 
@@ -331,7 +343,7 @@ fn simulate(scenario: PathBuf, out: Option<PathBuf>, mode: RunMode, no_figures: 
     loaded.config.output.figures &= !no_figures;
     loaded.config.output.replay &= !no_replay;
     let dir = out.unwrap_or_else(|| loaded.default_run_dir());
-    let mut progress = Progress::new(loaded.config.sim.t_max_s);
+    let mut progress = Progress::new();
     let report = in_pool(|| run_scenario(&loaded, &dir, mode, &mut progress)).map_err(|e| located(&loaded, e))?;
     drop(progress);
     print_summary(&report, &dir);

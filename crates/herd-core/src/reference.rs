@@ -429,6 +429,82 @@ pub struct ReferenceSample {
     pub tangent: Vec2,
 }
 
+/// How the reference's path parameter advances (`leaders.reference`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferenceMode {
+    /// Γ(ϑ(t)) on a clock that slows down while the body lags (MATH.md §2.3a): the default.
+    #[default]
+    Governed,
+    /// The paper's Γ(t): the time law runs on regardless of the body.
+    Timed,
+}
+
+/// The clock of a governed reference (MATH.md §2.3a): Γ_gov(t) = Γ(ϑ(t)) with
+/// `ϑ̇ = g(e)`, `g(e) = clamp(2 − e/e₀, 0, 1)`, e = ‖Γ(ϑ) − c_x‖ the reference lag and
+/// e₀ = `lag_m`. So the reference runs at its planned pace while the lag is below e₀, slows
+/// down linearly beyond, and waits (g = 0) from 2e₀ on until the body catches up. Γ̇_gov =
+/// g·Γ̇(ϑ) and Γ̈_gov = g²·Γ̈(ϑ) (ġ is not fed forward).
+///
+/// ϑ is kept as t − D with the delay D growing by (1 − g)·dt, so while g = 1 the samples are
+/// bit for bit those of the timed reference at t.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GovernedClock {
+    mode: ReferenceMode,
+    lag_m: f64,
+    delay_s: f64,
+    rate: f64,
+}
+
+impl GovernedClock {
+    /// A clock at ϑ = 0 with rate 1; `lag_m` = e₀ > 0 (unused when `mode` is `Timed`).
+    pub fn new(mode: ReferenceMode, lag_m: f64) -> Self {
+        Self { mode, lag_m, delay_s: 0.0, rate: 1.0 }
+    }
+
+    /// The rate g(e) for a lag `lag_m` (1 in timed mode).
+    pub fn rate_for(&self, lag_m: f64) -> f64 {
+        match self.mode {
+            ReferenceMode::Timed => 1.0,
+            ReferenceMode::Governed => (2.0 - lag_m / self.lag_m).clamp(0.0, 1.0),
+        }
+    }
+
+    /// ϑ at real time `t_s`.
+    pub fn theta_s(&self, t_s: f64) -> f64 {
+        if self.delay_s == 0.0 { t_s } else { (t_s - self.delay_s).max(0.0) }
+    }
+
+    /// The current rate g.
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+
+    /// How far the reference runs behind its plan, seconds (D).
+    pub fn delay_s(&self) -> f64 {
+        self.delay_s
+    }
+
+    /// Γ_gov, Γ̇_gov, Γ̈_gov and τ at real time `t_s` (`t_s` in the sample is the real time).
+    pub fn sample(&self, trajectory: &ReferenceTrajectory, t_s: f64) -> ReferenceSample {
+        let mut r = trajectory.sample(self.theta_s(t_s));
+        r.t_s = t_s;
+        if self.rate != 1.0 {
+            r.velocity *= self.rate;
+            r.acceleration *= self.rate * self.rate;
+        }
+        r
+    }
+
+    /// After a step of `dt_s`: sets the rate from the lag now and lets ϑ advance by g·dt.
+    pub fn advance(&mut self, dt_s: f64, lag_m: f64) {
+        self.rate = self.rate_for(lag_m);
+        if self.rate < 1.0 {
+            self.delay_s += (1.0 - self.rate) * dt_s;
+        }
+    }
+}
+
 /// Γ(t): a path with its time law.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceTrajectory {

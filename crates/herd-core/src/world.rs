@@ -478,6 +478,49 @@ impl World {
         best
     }
 
+    /// How deep the segment `[a, b]` reaches into the obstacles: the largest depth
+    /// `−signed_distance` of any of its points inside any obstacle, metres; 0 when it touches
+    /// none. With `obstacle`, which obstacle holds the deepest point.
+    ///
+    /// The signed distance to a convex set is a convex function, so along the segment it has
+    /// one minimum, found by golden-section search to 1e-9 of the segment's length.
+    pub fn segment_penetration(&self, a: Vec2, b: Vec2) -> (f64, Option<usize>) {
+        let seg_box = Aabb2::new(a.inf(&b), a.sup(&b));
+        let mut best = (0.0, None);
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if box_gap(&seg_box, &o.aabb) > 0.0 {
+                continue;
+            }
+            let depth = |t: f64| {
+                let p = a + t * (b - a);
+                -o.contact(p, i).signed_distance(p)
+            };
+            const INV_PHI: f64 = 0.618_033_988_749_894_9;
+            let (mut lo, mut hi) = (0.0f64, 1.0f64);
+            let (mut x1, mut x2) = (hi - INV_PHI * (hi - lo), lo + INV_PHI * (hi - lo));
+            let (mut f1, mut f2) = (depth(x1), depth(x2));
+            while hi - lo > 1e-9 {
+                // Maximise the depth (minimise the convex signed distance).
+                if f1 > f2 {
+                    hi = x2;
+                    (x2, f2) = (x1, f1);
+                    x1 = hi - INV_PHI * (hi - lo);
+                    f1 = depth(x1);
+                } else {
+                    lo = x1;
+                    (x1, f1) = (x2, f2);
+                    x2 = lo + INV_PHI * (hi - lo);
+                    f2 = depth(x2);
+                }
+            }
+            let d = depth(0.5 * (lo + hi)).max(depth(0.0)).max(depth(1.0));
+            if d > best.0 {
+                best = (d, Some(i));
+            }
+        }
+        best
+    }
+
     /// True when the segment keeps at least `clearance_m` from every obstacle and stays
     /// inside the bounds.
     pub fn segment_is_clear(&self, a: Vec2, b: Vec2, clearance_m: f64) -> bool {
@@ -514,6 +557,22 @@ mod tests {
             ],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn segment_penetration_is_the_deepest_point() {
+        let w = world();
+        // Through the unit circle's centre: 1 m deep.
+        let (d, o) = w.segment_penetration(v(-3.0, 0.0), v(3.0, 0.0));
+        assert_relative_eq!(d, 1.0, epsilon = 1e-8);
+        assert_eq!(o, Some(0));
+        // A chord at y = 0.6: depth 1 − 0.6.
+        let (d, _) = w.segment_penetration(v(-2.0, 0.6), v(2.0, 0.6));
+        assert_relative_eq!(d, 0.4, epsilon = 1e-8);
+        // Clear of every obstacle, and one that only starts inside.
+        assert_eq!(w.segment_penetration(v(-2.0, 1.5), v(2.0, 1.5)), (0.0, None));
+        let (d, _) = w.segment_penetration(v(0.0, 0.5), v(0.0, 5.0));
+        assert_relative_eq!(d, 0.5, epsilon = 1e-8);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The `[leaders]` table of a scenario.
 
-use herd_core::InvalidKey;
+use herd_core::{InvalidKey, ReferenceMode};
 use herd_core::error::{Short, require_finite, require_non_negative, require_positive};
 use serde::{Deserialize, Serialize};
 
@@ -97,6 +97,14 @@ pub struct LeadersConfig {
     /// vector drawn **uniformly from the disk of this radius** (so this is the maximum offset,
     /// not a standard deviation). Default 0 (start exactly at rest).
     pub init_perturbation_m: f64,
+    /// How the reference advances: `"governed"` (default; Γ waits for the body, MATH.md §2.3a)
+    /// or `"timed"` (the paper's Γ(t)).
+    pub reference: ReferenceMode,
+    /// e₀ of the governed reference, metres: the reference runs at its planned pace while
+    /// ‖Γ − c_x‖ ≤ e₀, slows down linearly beyond and waits from 2e₀ on. Default 0.5.
+    pub reference_lag_m: f64,
+    /// d_min: the clearance the safety filter keeps, metres. Default 0.05.
+    pub min_clearance_m: f64,
 }
 
 impl Default for LeadersConfig {
@@ -121,6 +129,9 @@ impl Default for LeadersConfig {
             max_sensing_force: 20.0,
             integrator: IntegratorKind::SemiImplicitEuler,
             init_perturbation_m: 0.0,
+            reference: ReferenceMode::Governed,
+            reference_lag_m: 0.5,
+            min_clearance_m: 0.05,
         }
     }
 }
@@ -183,6 +194,8 @@ impl LeadersConfig {
         require_non_negative("safe_distance_m", self.safe_distance_m)?;
         require_positive("sensing_range_m", self.sensing_range_m)?;
         require_non_negative("max_sensing_force", self.max_sensing_force)?;
+        require_positive("reference_lag_m", self.reference_lag_m)?;
+        require_at_most("reference_lag_m", self.reference_lag_m, 1e6, "m")?;
         require_finite("init_perturbation_m", self.init_perturbation_m)?;
         require_non_negative("init_perturbation_m", self.init_perturbation_m)?;
         if self.safe_distance_m >= self.sensing_range_m {

@@ -82,7 +82,9 @@ impl fmt::Display for Bytes {
 impl MemoryEstimate {
     /// The estimate for `scenario` run in `mode`; `outputs`: whether the run writes its
     /// output files (the recording for figures and replay is kept only then).
-    pub fn for_run(scenario: &LoadedScenario, mode: RunMode, outputs: bool) -> Self {
+    /// `t_max_s`: the run's time limit when known (`sim.t_max_s = "auto"` is known only once
+    /// the path is planned; without it the recording is left out).
+    pub fn for_run(scenario: &LoadedScenario, mode: RunMode, outputs: bool, t_max_s: Option<f64>) -> Self {
         let cfg = &scenario.config;
         let followers = if mode == RunMode::Full { cfg.followers.count as f64 } else { 0.0 };
         let leaders = cfg.leaders.count as f64;
@@ -107,8 +109,8 @@ impl MemoryEstimate {
                 items: cells,
             });
         }
-        if outputs && (cfg.output.figures || cfg.output.replay) {
-            let frames = (cfg.sim.t_max_s / cfg.output.every_s).floor() + 1.0;
+        if let Some(t_max_s) = t_max_s.filter(|_| outputs && (cfg.output.figures || cfg.output.replay)) {
+            let frames = (t_max_s / cfg.output.every_s).floor() + 1.0;
             parts.push(MemoryPart {
                 what: "recording for the figures and the replay",
                 bytes: frames * (FRAME_BYTES + FRAME_ROBOT_BYTES * (followers + leaders)),
@@ -236,7 +238,7 @@ mod tests {
     #[test]
     fn the_estimate_adds_up_its_parts_and_names_the_largest() {
         let s = scenario("[followers]\ncount = 1000\n[sim]\nt_max_s = 10.0\n[output]\nevery_s = 0.01\n");
-        let e = MemoryEstimate::for_run(&s, RunMode::Full, true);
+        let e = MemoryEstimate::for_run(&s, RunMode::Full, true, Some(10.0));
         let part = |what: &str| e.parts.iter().find(|p| p.what == what).map(|p| p.bytes);
         assert_eq!(part("followers"), Some(1000.0 * FOLLOWER_BYTES));
         // 1001 frames of 1010 robots; the potential-field default plans on a grid.
@@ -246,14 +248,14 @@ mod tests {
         assert!((e.total_bytes() - e.parts.iter().map(|p| p.bytes).sum::<f64>()).abs() < 1e-6);
         assert!(e.parts.windows(2).all(|w| w[0].bytes >= w[1].bytes), "largest first");
         // Without output files nothing is recorded; leaders-only runs have no followers.
-        let quiet = MemoryEstimate::for_run(&s, RunMode::LeadersOnly, false);
+        let quiet = MemoryEstimate::for_run(&s, RunMode::LeadersOnly, false, Some(10.0));
         assert!(quiet.parts.iter().all(|p| p.what != "recording for the figures and the replay"));
         assert_eq!(quiet.parts.iter().find(|p| p.what == "followers").map(|p| p.bytes), Some(0.0));
         assert!(e.check(e.total_bytes()).is_ok());
         let err = e.check(e.total_bytes() / 2.0).unwrap_err();
         assert_eq!(err.key, "output.every_s", "{err}");
         assert!(err.message.contains("1001 frames") && err.message.contains("more than the"), "{err}");
-        let err = MemoryEstimate::for_run(&scenario("[followers]\ncount = 10000000\n"), RunMode::Full, false)
+        let err = MemoryEstimate::for_run(&scenario("[followers]\ncount = 10000000\n"), RunMode::Full, false, None)
             .check(1e9)
             .unwrap_err();
         assert_eq!(err.key, "followers.count", "{err}");

@@ -21,6 +21,13 @@ pub struct MetricsRow {
     pub min_clearance_m: f64,
     /// Followers outside the leaders' domain.
     pub followers_outside: usize,
+    /// ‖Γ(t) − c_x‖: distance from the head centre to the reference point now, metres.
+    pub reference_lag_m: f64,
+    /// Smallest signed distance from any follower to any obstacle, metres (negative inside;
+    /// +∞ without followers or obstacles).
+    pub min_follower_clearance_m: f64,
+    /// Deepest any leader, follower or spring is inside an obstacle now, metres (0: none).
+    pub max_penetration_m: f64,
 }
 
 /// Running aggregates over every step and every recorded row.
@@ -35,6 +42,12 @@ pub(crate) struct MetricsTally {
     pub max_outside: usize,
     /// Largest E_Γ at a recorded time.
     pub tracking_max_m: f64,
+    /// Largest reference lag at a recorded time.
+    pub lag_max_m: f64,
+    /// Smallest follower clearance at a recorded time.
+    pub min_follower_clearance_m: f64,
+    /// Deepest penetration at a recorded time or step.
+    pub max_penetration_m: f64,
     /// The first and the latest recorded rows.
     pub first: Option<MetricsRow>,
     pub last: Option<MetricsRow>,
@@ -48,6 +61,9 @@ impl MetricsTally {
             min_clearance_m: monitor.min_obstacle_distance_m(),
             max_outside: 0,
             tracking_max_m: 0.0,
+            lag_max_m: 0.0,
+            min_follower_clearance_m: f64::INFINITY,
+            max_penetration_m: 0.0,
             first: None,
             last: None,
         }
@@ -64,6 +80,9 @@ impl MetricsTally {
         self.min_clearance_m = self.min_clearance_m.min(row.min_clearance_m);
         self.max_outside = self.max_outside.max(row.followers_outside);
         self.tracking_max_m = self.tracking_max_m.max(row.tracking_error_m);
+        self.lag_max_m = self.lag_max_m.max(row.reference_lag_m);
+        self.min_follower_clearance_m = self.min_follower_clearance_m.min(row.min_follower_clearance_m);
+        self.max_penetration_m = self.max_penetration_m.max(row.max_penetration_m);
         if self.first.is_none() {
             self.first = Some(row);
         }
@@ -81,6 +100,10 @@ impl MetricsTally {
             max_strain: self.max_strain,
             min_leader_clearance_m: self.min_clearance_m.is_finite().then_some(self.min_clearance_m),
             max_followers_outside: self.max_outside as u64,
+            reference_lag_max_m: self.lag_max_m,
+            min_follower_clearance_m: self.min_follower_clearance_m.is_finite().then_some(self.min_follower_clearance_m),
+            max_penetration_m: self.max_penetration_m,
+            strain_bound_exceeded: self.max_strain > herd_leaders::LEMMA_STRAIN_BOUND,
         }
     }
 }

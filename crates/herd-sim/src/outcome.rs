@@ -3,6 +3,7 @@
 
 use crate::summary::RunStatus;
 use herd_core::Vec2;
+use herd_core::error::Short;
 use herd_followers::FollowerError;
 use herd_leaders::LeaderError;
 use std::fmt;
@@ -30,6 +31,101 @@ pub enum Outcome {
     },
     /// The state became unusable; the run stopped at the step that showed it.
     Diverged(Divergence),
+    /// The head centre made no progress along the path for `sim.stall_s`.
+    Stalled(Stall),
+    /// A robot or a spring was inside an obstacle (`sim.on_collision`): the run stopped at the
+    /// first one (`stop`), or went on and ended anyway (`record`; `then` says how).
+    Collided {
+        /// The first collision.
+        first: Collision,
+        /// The deepest penetration seen, metres.
+        max_penetration_m: f64,
+        /// Recorded times with something inside an obstacle.
+        times: u64,
+        /// With `record`: how the run would have ended otherwise.
+        then: Option<Box<Outcome>>,
+    },
+}
+
+/// Where and why a run stalled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stall {
+    /// When it was declared, seconds.
+    pub t_s: f64,
+    /// `sim.stall_s`.
+    pub stall_s: f64,
+    /// Head centre, world frame.
+    pub head: Vec2,
+    /// The head's arc length along the path σ (its nearest point), metres.
+    pub sigma_m: f64,
+    /// The path's length, metres.
+    pub path_length_m: f64,
+    /// ‖Γ − c_x‖ then, metres.
+    pub reference_lag_m: f64,
+    /// Why, as far as the state tells.
+    pub cause: StallCause,
+}
+
+/// What holds a stalled body.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StallCause {
+    /// The ladder is compressed to (nearly) the strain bound: the passage is narrower than it
+    /// can squeeze through within the strain limit.
+    TooNarrow {
+        /// The passage's width at the narrowest rung, metres.
+        width_m: f64,
+        /// What the ladder needs: l0·(1 − e*) + 2·`leaders.min_clearance_m`, metres.
+        needed_m: f64,
+        /// Largest |strain| now.
+        strain: f64,
+        /// The Lemma's bound e*.
+        bound: f64,
+        /// The obstacles the leaders are closest to (indices in `world.obstacles`).
+        obstacles: Vec<usize>,
+    },
+    /// Leaders are held at an obstacle.
+    HeldAt {
+        /// Index in `world.obstacles`.
+        obstacle: usize,
+        /// The closest leader's clearance, metres.
+        clearance_m: f64,
+    },
+    /// Nothing obvious: the body does not follow the reference.
+    NotFollowing,
+}
+
+/// What was inside an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Collision {
+    /// When, seconds.
+    pub t_s: f64,
+    /// Who.
+    pub what: Collider,
+    /// Index in `world.obstacles`.
+    pub obstacle: usize,
+    /// How deep, metres.
+    pub depth_m: f64,
+}
+
+/// A robot or a spring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Collider {
+    /// Leader (1-based).
+    Leader(usize),
+    /// Follower (1-based).
+    Follower(usize),
+    /// The spring between two leaders (1-based).
+    Spring(usize, usize),
+}
+
+impl fmt::Display for Collider {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Collider::Leader(i) => write!(f, "leader {i}"),
+            Collider::Follower(i) => write!(f, "follower {i}"),
+            Collider::Spring(a, b) => write!(f, "the spring between leaders {a} and {b}"),
+        }
+    }
 }
 
 /// What diverged, where and when. Steps count from 1 (step k ends at t = k·dt).
@@ -90,6 +186,8 @@ impl Outcome {
             Outcome::GoalReached { .. } => RunStatus::GoalReached,
             Outcome::TimeLimit { .. } => RunStatus::TimeLimit,
             Outcome::Diverged(_) => RunStatus::Diverged,
+            Outcome::Stalled(_) => RunStatus::Stalled,
+            Outcome::Collided { .. } => RunStatus::Collided,
         }
     }
 
@@ -110,8 +208,59 @@ impl fmt::Display for Outcome {
                 "head centre {distance_m:.3} m from the goal, every leader slower than {speed_limit_mps} m/s, \
                  at t = {t_s:.3} s"
             ),
-            Outcome::TimeLimit { t_max_s } => write!(f, "t_max_s = {t_max_s} s reached"),
+            Outcome::TimeLimit { t_max_s } => write!(f, "t_max_s = {} s reached", Short(*t_max_s)),
             Outcome::Diverged(d) => d.fmt(f),
+            Outcome::Stalled(s) => s.fmt(f),
+            Outcome::Collided { first, max_penetration_m, times, then } => {
+                write!(
+                    f,
+                    "{} inside obstacle world.obstacles[{}] ({} m deep) at t = {:.3} s",
+                    first.what,
+                    first.obstacle,
+                    Short(first.depth_m),
+                    first.t_s
+                )?;
+                if *times > 1 || then.is_some() {
+                    write!(f, "; inside at {times} recorded times, {} m deep at most", Short(*max_penetration_m))?;
+                }
+                if let Some(then) = then {
+                    write!(f, "; the run went on (sim.on_collision = \"record\"): {} ({then})", then.status().as_str())?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl fmt::Display for Stall {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "no progress along the path for {} s at t = {:.3} s: head at ({:.2}, {:.2}), {:.2} m of {:.2} m along \
+             the path, reference lag {:.2} m; ",
+            Short(self.stall_s),
+            self.t_s,
+            self.head.x,
+            self.head.y,
+            self.sigma_m,
+            self.path_length_m,
+            self.reference_lag_m
+        )?;
+        match &self.cause {
+            StallCause::TooNarrow { width_m, needed_m, strain, bound, obstacles } => {
+                let list: Vec<String> = obstacles.iter().map(|o| format!("world.obstacles[{o}]")).collect();
+                write!(
+                    f,
+                    "the passage there{} is {width_m:.2} m wide, narrower than the {needed_m:.2} m the ladder can \
+                     squeeze to within the strain limit (strain now {strain:.4}, bound e* = {bound:.4})",
+                    if list.is_empty() { String::new() } else { format!(" (between {})", list.join(" and ")) }
+                )
+            }
+            StallCause::HeldAt { obstacle, clearance_m } => write!(
+                f,
+                "the leaders are held at obstacle world.obstacles[{obstacle}] (clearance {clearance_m:.3} m)"
+            ),
+            StallCause::NotFollowing => f.write_str("the body does not follow the reference"),
         }
     }
 }

@@ -49,6 +49,6 @@ pub fn run_scenario(
 ) -> Result<RunReport, SimError> {
     let mut sim = Simulation::builder(scenario.clone()).mode(mode).output_dir(out_dir).build()?;
     sim.run_until_observed(f64::INFINITY, observer)?;
-    observer.progress(sim.time_s(), scenario.config.sim.t_max_s, sim.steps());
+    observer.progress(sim.time_s(), sim.t_max_s(), sim.steps());
     sim.finish()
 }

@@ -23,8 +23,9 @@ use std::path::{Path, PathBuf};
 pub struct SimConfig {
     /// Fixed step of the leader integrator, seconds. Default 0.001.
     pub dt_s: f64,
-    /// Simulated-time limit, seconds. Default 40.
-    pub t_max_s: f64,
+    /// Simulated-time limit: seconds, or `"auto"` (default): 1.5 × the planned reference's
+    /// duration + 10 s, known once the path is planned ([`TimeLimit::seconds_for`]).
+    pub t_max_s: TimeLimit,
     /// Seed of every random stream of the run. Default 1.
     pub seed: u64,
     /// A run whose largest spring strain exceeds this is stopped as diverged. Default 0.3.
@@ -32,11 +33,102 @@ pub struct SimConfig {
     /// The goal counts as reached once the head centre is within `goal.radius` and every
     /// leader is slower than this, m/s. Default 0.05.
     pub goal_speed_mps: f64,
+    /// A run whose head centre has made no progress along the path for this long ends
+    /// `stalled`, seconds. Default 5.
+    pub stall_s: f64,
+    /// What a robot or spring inside an obstacle does to the run: `"stop"` (default: it ends
+    /// `collided` at once) or `"record"` (it goes on, counting; it still ends `collided`).
+    pub on_collision: OnCollision,
+}
+
+/// `sim.t_max_s`: seconds, or `"auto"`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum TimeLimit {
+    /// 1.5 × the planned reference's duration + 10 s.
+    #[default]
+    Auto,
+    /// A fixed limit, seconds.
+    Seconds(f64),
+}
+
+impl TimeLimit {
+    /// The limit in seconds for a reference that lasts `reference_s`.
+    pub fn seconds_for(self, reference_s: f64) -> f64 {
+        match self {
+            TimeLimit::Auto => 1.5 * reference_s + 10.0,
+            TimeLimit::Seconds(t) => t,
+        }
+    }
+
+    /// The fixed limit, if one is set.
+    pub fn fixed(self) -> Option<f64> {
+        match self {
+            TimeLimit::Auto => None,
+            TimeLimit::Seconds(t) => Some(t),
+        }
+    }
+}
+
+impl Serialize for TimeLimit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            TimeLimit::Auto => s.serialize_str("auto"),
+            TimeLimit::Seconds(t) => s.serialize_f64(*t),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeLimit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = TimeLimit;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number of seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<TimeLimit, E> {
+                Ok(TimeLimit::Seconds(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<TimeLimit, E> {
+                Ok(TimeLimit::Seconds(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<TimeLimit, E> {
+                Ok(TimeLimit::Seconds(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<TimeLimit, E> {
+                if v == "auto" {
+                    Ok(TimeLimit::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// `sim.on_collision`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnCollision {
+    /// End the run `collided` at the first collision.
+    #[default]
+    Stop,
+    /// Keep running and count; the run still ends `collided`.
+    Record,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
-        Self { dt_s: 0.001, t_max_s: 40.0, seed: 1, abort_strain: 0.3, goal_speed_mps: 0.05 }
+        Self {
+            dt_s: 0.001,
+            t_max_s: TimeLimit::Auto,
+            seed: 1,
+            abort_strain: 0.3,
+            goal_speed_mps: 0.05,
+            stall_s: 5.0,
+            on_collision: OnCollision::Stop,
+        }
     }
 }
 
@@ -44,23 +136,33 @@ impl SimConfig {
     /// Key paths relative to `[sim]`.
     pub fn validate(&self) -> Result<(), InvalidKey> {
         require_positive("dt_s", self.dt_s)?;
-        require_positive("t_max_s", self.t_max_s)?;
+        require_positive("stall_s", self.stall_s)?;
         require_positive("abort_strain", self.abort_strain)?;
         require_positive("goal_speed_mps", self.goal_speed_mps)?;
         if i64::try_from(self.seed).is_err() {
             // TOML integers are i64: a larger seed could not be written to scenario.toml.
             return Err(InvalidKey::new("seed", format!("must be <= {}, got {}", i64::MAX, self.seed)));
         }
-        if self.dt_s > self.t_max_s {
+        if let Some(t_max_s) = self.t_max_s.fixed() {
+            require_positive("t_max_s", t_max_s)?;
+            self.check_steps(t_max_s)?;
+        }
+        Ok(())
+    }
+
+    /// The checks of a time limit `t_max_s` against `dt_s` (also run on an `"auto"` limit
+    /// once it is known).
+    pub fn check_steps(&self, t_max_s: f64) -> Result<(), InvalidKey> {
+        if self.dt_s > t_max_s {
             return Err(InvalidKey::new(
                 "dt_s",
-                format!("{} s is longer than t_max_s = {} s", Short(self.dt_s), Short(self.t_max_s)),
+                format!("{} s is longer than t_max_s = {} s", Short(self.dt_s), Short(t_max_s)),
             ));
         }
-        if self.t_max_s / self.dt_s > 1e9 {
+        if t_max_s / self.dt_s > 1e9 {
             return Err(InvalidKey::new(
                 "dt_s",
-                format!("t_max_s / dt_s = {:.3e} steps is too many", self.t_max_s / self.dt_s),
+                format!("t_max_s / dt_s = {:.3e} steps is too many", t_max_s / self.dt_s),
             ));
         }
         Ok(())

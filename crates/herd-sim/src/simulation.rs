@@ -27,6 +27,9 @@
 //! ```
 
 use crate::memory::{MemoryEstimate, memory_budget};
+use crate::outcome::{Collider, Collision, Stall, StallCause};
+use crate::scenario::OnCollision;
+use herd_core::{GovernedClock, ReferenceMode};
 use crate::metrics::{MetricsRow, MetricsTally};
 use crate::outcome::{Divergence, Outcome};
 use crate::output::{FolderLock, clear_run_outputs, ensure_dir, write_atomic};
@@ -160,10 +163,19 @@ impl SimulationBuilder {
             sinks: extra,
             estimate_outputs,
         } = self;
-        MemoryEstimate::for_run(&scenario, mode, out_dir.is_some() || estimate_outputs)
-            .check(memory_budget()?)
-            .map_err(SimError::Invalid)?;
+        let outputs = out_dir.is_some() || estimate_outputs;
+        let budget = memory_budget()?;
+        let fixed_t_max = scenario.config.sim.t_max_s.fixed();
+        MemoryEstimate::for_run(&scenario, mode, outputs, fixed_t_max).check(budget).map_err(SimError::Invalid)?;
         let planned = plan(&scenario, planner.as_deref(), &registries.planners)?;
+        // `sim.t_max_s = "auto"` is known now: check it as a fixed one would have been.
+        let t_max_s = scenario.config.sim.t_max_s.seconds_for(planned.trajectory.duration_s());
+        if fixed_t_max.is_none() {
+            scenario.config.sim.check_steps(t_max_s).map_err(|e| SimError::Invalid(e.within("sim")))?;
+            MemoryEstimate::for_run(&scenario, mode, outputs, Some(t_max_s))
+                .check(budget)
+                .map_err(SimError::Invalid)?;
+        }
         if let Some(p) = &planner {
             scenario.config.planner.kind = p.kind().to_owned();
         }
@@ -198,7 +210,8 @@ impl SimulationBuilder {
         }
         sinks.extend(extra);
         let world = world.unwrap_or_else(|| Box::new(StaticWorld(scenario.world.clone())));
-        let max_steps = (cfg.sim.t_max_s / dt_s - 1e-9).ceil().max(1.0) as u64;
+        let max_steps = (t_max_s / dt_s - 1e-9).ceil().max(1.0) as u64;
+        let clock = GovernedClock::new(cfg.leaders.reference, cfg.leaders.reference_lag_m);
         let record_every = to_steps(cfg.output.every_s, dt_s);
         let update_every = to_steps(cfg.followers.update_period_s, dt_s);
         let tally = MetricsTally::new(network.monitor());
@@ -221,6 +234,10 @@ impl SimulationBuilder {
             tally,
             outcome: None,
             busy: Duration::ZERO,
+            clock,
+            t_max_s,
+            progress: Progress { best_sigma_m: 0.0, since_s: 0.0 },
+            collisions: None,
         };
         let start = RunStart {
             scenario: &sim.scenario,
@@ -277,7 +294,56 @@ pub struct Simulation {
     /// Wall-clock time spent in the run loop: the evaluation of t = 0 and every step since
     /// (what `summary.json` reports as `wall_time_s`; planning and set-up are not in it).
     busy: Duration,
+    /// The reference's clock (governed or timed, `leaders.reference`).
+    clock: GovernedClock,
+    /// The time limit, seconds (`sim.t_max_s`, or its `"auto"` value).
+    t_max_s: f64,
+    /// Progress along the path, for `stalled`.
+    progress: Progress,
+    /// Collisions so far (with `sim.on_collision = "record"`): first, deepest, times.
+    collisions: Option<(Collision, f64, u64)>,
 }
+
+/// The best progress of the head along the path and since when it has not improved.
+#[derive(Clone, Copy, Debug)]
+struct Progress {
+    best_sigma_m: f64,
+    since_s: f64,
+}
+
+/// What holds a stalled body (MATH.md §6a): a rung whose two leaders both sense obstacles
+/// spans a passage of width |x_a − x_b| + d_a + d_b; if the narrowest is below what the ladder
+/// can squeeze to within the strain bound, l0·(1 − e*) + 2·`min_clearance_m`, the passage is
+/// too narrow; else, leaders that sense an obstacle are held at it; else the body simply does
+/// not follow.
+fn stall_cause(network: &LeaderNetwork, world: &World, cfg: &herd_leaders::LeadersConfig) -> StallCause {
+    let x = network.positions();
+    let near: Vec<Option<(usize, f64)>> = x
+        .iter()
+        .map(|p| world.nearest(*p).map(|c| (c.obstacle, c.distance)).filter(|(_, d)| *d < cfg.sensing_range_m))
+        .collect();
+    let bound = herd_leaders::LEMMA_STRAIN_BOUND;
+    let needed_m = cfg.spacing_m * (1.0 - bound) + 2.0 * cfg.min_clearance_m;
+    let narrowest = (0..x.len() / 2)
+        .filter_map(|r| {
+            let (a, b) = (2 * r, 2 * r + 1);
+            let ((oa, da), (ob, db)) = (near[a]?, near[b]?);
+            (oa != ob).then(|| ((x[a] - x[b]).norm() + da + db, oa, ob))
+        })
+        .min_by(|p, q| p.0.total_cmp(&q.0));
+    if let Some((width_m, oa, ob)) = narrowest.filter(|w| w.0 < needed_m) {
+        let mut obstacles = vec![oa.min(ob), oa.max(ob)];
+        obstacles.dedup();
+        return StallCause::TooNarrow { width_m, needed_m, strain: network.monitor().max_abs_strain(), bound, obstacles };
+    }
+    match near.iter().flatten().min_by(|p, q| p.1.total_cmp(&q.1)) {
+        Some(&(obstacle, clearance_m)) => StallCause::HeldAt { obstacle, clearance_m },
+        None => StallCause::NotFollowing,
+    }
+}
+
+/// Progress along the path smaller than this does not count (metres).
+const PROGRESS_M: f64 = 0.05;
 
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -348,7 +414,7 @@ impl Simulation {
             while self.outcome.is_none() && (self.step as f64) * self.dt_s < t_s - 1e-9 * self.dt_s {
                 self.advance()?;
                 if self.step.is_multiple_of(PROGRESS_EVERY_STEPS) {
-                    observer.progress(self.time_s(), self.scenario.config.sim.t_max_s, self.step);
+                    observer.progress(self.time_s(), self.t_max_s, self.step);
                 }
             }
             Ok(())
@@ -367,9 +433,15 @@ impl Simulation {
         let dt = self.dt_s;
         let t_start = (k - 1) as f64 * dt;
         self.world.advance_to(t_start);
-        let reference = self.planned.trajectory.sample(t_start);
+        let reference = self.clock.sample(&self.planned.trajectory, t_start);
         let stepped = self.network.step(&reference, self.world.world(), dt);
         self.step = k;
+        if self.scenario.config.leaders.reference == ReferenceMode::Governed {
+            let lag = (self.clock.sample(&self.planned.trajectory, k as f64 * dt).position
+                - self.network.head_center())
+            .norm();
+            self.clock.advance(dt, lag);
+        }
         let monitor = self.network.monitor();
         self.tally.step(monitor);
         let t_s = k as f64 * dt;
@@ -399,19 +471,103 @@ impl Simulation {
             self.outcome = Some(Outcome::Diverged(d));
             return Ok(true);
         }
-        if k.is_multiple_of(self.record_every) {
+        // A leader inside an obstacle is seen by its own sensor at every step (distance 0).
+        let leader_inside = self.network.monitor().min_obstacle_distance_m() <= 0.0;
+        let recorded = k.is_multiple_of(self.record_every);
+        if recorded {
             self.record(k / self.record_every)?;
+        }
+        let collision = if recorded || leader_inside { self.collision(t_s) } else { None };
+        if let Some(c) = collision {
+            let depth = c.depth_m;
+            let entry = self.collisions.get_or_insert((c, 0.0, 0));
+            entry.1 = entry.1.max(depth);
+            entry.2 += 1;
+            self.tally.max_penetration_m = self.tally.max_penetration_m.max(depth);
+            if self.scenario.config.sim.on_collision == OnCollision::Stop {
+                self.outcome = Some(self.collided(None));
+                return Ok(true);
+            }
         }
         let sim = &self.scenario.config.sim;
         let head = self.network.head_center();
         let distance_m = (head - self.scenario.goal).norm();
         let slow = self.network.velocities().iter().all(|v| v.norm() < sim.goal_speed_mps);
-        if slow && distance_m <= self.scenario.config.goal.radius {
-            self.outcome = Some(Outcome::GoalReached { t_s, head, distance_m, speed_limit_mps: sim.goal_speed_mps });
+        let ended = if slow && distance_m <= self.scenario.config.goal.radius {
+            Some(Outcome::GoalReached { t_s, head, distance_m, speed_limit_mps: sim.goal_speed_mps })
+        } else if recorded && let Some(stall) = self.stalled(t_s, distance_m) {
+            Some(Outcome::Stalled(stall))
         } else if k >= self.max_steps {
-            self.outcome = Some(Outcome::TimeLimit { t_max_s: sim.t_max_s });
+            Some(Outcome::TimeLimit { t_max_s: self.t_max_s })
+        } else {
+            None
+        };
+        if let Some(end) = ended {
+            // A run never ends `goal_reached` (or any other way) after a collision.
+            self.outcome = Some(if self.collisions.is_some() { self.collided(Some(end)) } else { end });
         }
         Ok(self.outcome.is_some())
+    }
+
+    /// `collided`, from the collisions so far.
+    fn collided(&self, then: Option<Outcome>) -> Outcome {
+        let (first, max_penetration_m, times) = self.collisions.expect("a collision was recorded");
+        Outcome::Collided { first, max_penetration_m, times, then: then.map(Box::new) }
+    }
+
+    /// The deepest leader, follower or spring inside an obstacle now, if any.
+    fn collision(&self, t_s: f64) -> Option<Collision> {
+        let world = self.world.world();
+        if world.obstacles().is_empty() {
+            return None;
+        }
+        let mut deepest: Option<Collision> = None;
+        let mut consider = |what: Collider, depth_m: f64, obstacle: usize| {
+            if depth_m > 0.0 && deepest.is_none_or(|d| depth_m > d.depth_m) {
+                deepest = Some(Collision { t_s, what, obstacle, depth_m });
+            }
+        };
+        for (i, p) in self.network.positions().iter().enumerate() {
+            if let Some(c) = world.nearest(*p).filter(|c| c.inside) {
+                consider(Collider::Leader(i + 1), -c.signed_distance(*p), c.obstacle);
+            }
+        }
+        let x = self.network.positions();
+        for e in self.network.ladder().edges() {
+            let (depth, obstacle) = world.segment_penetration(x[e.a], x[e.b]);
+            if let Some(o) = obstacle {
+                consider(Collider::Spring(e.a + 1, e.b + 1), depth, o);
+            }
+        }
+        if let Some(c) = &self.coverage {
+            for (i, p) in c.positions_world().iter().enumerate() {
+                if world.in_obstacle(*p)
+                    && let Some(n) = world.nearest(*p)
+                {
+                    consider(Collider::Follower(i + 1), -n.signed_distance(*p), n.obstacle);
+                }
+            }
+        }
+        deepest
+    }
+
+    /// `stalled` when the head has not moved `PROGRESS_M` further along the path for
+    /// `sim.stall_s` while away from the goal.
+    fn stalled(&mut self, t_s: f64, goal_distance_m: f64) -> Option<Stall> {
+        let path = self.planned.trajectory.path();
+        let head = self.network.head_center();
+        let (sigma_m, _) = path.nearest(head);
+        if sigma_m > self.progress.best_sigma_m + PROGRESS_M {
+            self.progress = Progress { best_sigma_m: sigma_m, since_s: t_s };
+            return None;
+        }
+        let stall_s = self.scenario.config.sim.stall_s;
+        if t_s - self.progress.since_s < stall_s || goal_distance_m <= self.scenario.config.goal.radius {
+            return None;
+        }
+        let cause = stall_cause(&self.network, self.world.world(), &self.scenario.config.leaders);
+        let reference_lag_m = (self.clock.sample(&self.planned.trajectory, t_s).position - head).norm();
+        Some(Stall { t_s, stall_s, head, sigma_m, path_length_m: path.length(), reference_lag_m, cause })
     }
 
     /// Evaluates the metrics at record time `j · every_s` and hands the frame to every sink.
@@ -426,6 +582,17 @@ impl Simulation {
         // The leaders' monitor sees obstacles only within their sensing range; the metric is
         // the true distance from every leader to every obstacle surface (+∞ without obstacles).
         let min_clearance_m = positions.iter().map(|p| world.distance(*p)).fold(f64::INFINITY, f64::min);
+        let reference = self.clock.sample(&self.planned.trajectory, t_s);
+        let min_follower_clearance_m = match &self.coverage {
+            Some(c) if !world.obstacles().is_empty() => {
+                c.positions_world().iter().map(|p| world.signed_distance(*p)).fold(f64::INFINITY, f64::min)
+            }
+            _ => f64::INFINITY,
+        };
+        let x = self.network.positions();
+        let leader_depth = x.iter().map(|p| -world.signed_distance(*p)).fold(0.0, f64::max);
+        let spring_depth =
+            self.network.ladder().edges().iter().map(|e| world.segment_penetration(x[e.a], x[e.b]).0).fold(0.0, f64::max);
         let mut row = MetricsRow {
             t_s,
             tracking_error_m,
@@ -433,6 +600,9 @@ impl Simulation {
             max_strain: self.network.monitor().max_abs_strain(),
             min_clearance_m,
             followers_outside: 0,
+            reference_lag_m: (reference.position - self.network.head_center()).norm(),
+            min_follower_clearance_m,
+            max_penetration_m: leader_depth.max(spring_depth).max(-min_follower_clearance_m).max(0.0),
         };
         if let Some(c) = self.coverage.as_mut() {
             // Metrics and locations from the state at t itself (not the last coverage update).
@@ -447,7 +617,6 @@ impl Simulation {
             }
         }
         self.tally.row(row);
-        let reference = self.planned.trajectory.sample(t_s);
         let frame = Frame {
             index: j,
             t_s,
@@ -555,7 +724,12 @@ impl Simulation {
 
     /// Γ(t), Γ̇(t), Γ̈(t), τ(t) now.
     pub fn reference(&self) -> ReferenceSample {
-        self.planned.trajectory.sample(self.time_s())
+        self.clock.sample(&self.planned.trajectory, self.time_s())
+    }
+
+    /// The time limit of this run, seconds (`sim.t_max_s`, or what `"auto"` gave).
+    pub fn t_max_s(&self) -> f64 {
+        self.t_max_s
     }
 
     /// The world now.

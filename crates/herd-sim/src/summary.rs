@@ -12,6 +12,10 @@ pub enum RunStatus {
     TimeLimit,
     /// Non-finite state, strain above `sim.abort_strain`, or a mesh turned inside out.
     Diverged,
+    /// No progress along the path for `sim.stall_s` (the reason says where and why).
+    Stalled,
+    /// A robot or spring was inside an obstacle.
+    Collided,
 }
 
 impl RunStatus {
@@ -21,6 +25,8 @@ impl RunStatus {
             RunStatus::GoalReached => "goal_reached",
             RunStatus::TimeLimit => "time_limit",
             RunStatus::Diverged => "diverged",
+            RunStatus::Stalled => "stalled",
+            RunStatus::Collided => "collided",
         }
     }
 }
@@ -48,6 +54,17 @@ pub struct SummaryMetrics {
     pub min_leader_clearance_m: Option<f64>,
     /// Largest number of followers outside the domain at a recorded time.
     pub max_followers_outside: u64,
+    /// Largest reference lag ‖Γ(t) − c_x‖ at a recorded time, metres (it sees along-track
+    /// lag, which E_Γ cannot).
+    pub reference_lag_max_m: f64,
+    /// Smallest follower–obstacle signed distance at a recorded time, metres (negative:
+    /// inside; null: no followers or no obstacles).
+    pub min_follower_clearance_m: Option<f64>,
+    /// Deepest any leader, follower or spring was inside an obstacle, metres (0: never).
+    pub max_penetration_m: f64,
+    /// Whether the largest strain exceeded the Lemma's bound e* ≈ 0.1716 (then the meshes'
+    /// convexity is no longer guaranteed, MATH.md §3).
+    pub strain_bound_exceeded: bool,
 }
 
 /// `summary.json`.

@@ -40,6 +40,10 @@ fn metric_names() -> Vec<String> {
         max_strain: 0.0,
         min_leader_clearance_m: None,
         max_followers_outside: 0,
+        reference_lag_max_m: 0.0,
+        min_follower_clearance_m: None,
+        max_penetration_m: 0.0,
+        strain_bound_exceeded: false,
     };
     metric_values(&zero).into_iter().map(|(k, _)| k).collect()
 }

@@ -1,4 +1,4 @@
-//! The three streaming CSV sinks: `leaders.csv`, `followers.csv`, `metrics.csv`
+//! The streaming CSV sinks: `leaders.csv`, `followers.csv`, `metrics.csv`, `reference.csv`
 //! (columns in `docs/outputs`-style tables of README.md and `docs/scenarios.md`).
 //!
 //! Each writes under a temporary name from [`Sink::begin`] on and renames the file into place
@@ -129,9 +129,10 @@ impl Sink for FollowersCsv {
     }
 }
 
-/// Writes `metrics.csv`: `t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside`,
-/// one row per recorded time, all from the state at `t` (`coverage_error` empty without
-/// followers or when the cells could not be computed).
+/// Writes `metrics.csv`: `t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside,
+/// reference_lag,min_follower_clearance,max_penetration`, one row per recorded time, all from the
+/// state at `t` (`coverage_error` empty without followers or when the cells could not be
+/// computed; `min_follower_clearance` `inf` without followers or obstacles).
 #[derive(Debug)]
 pub struct MetricsCsv(CsvFile);
 
@@ -148,7 +149,10 @@ impl Sink for MetricsCsv {
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.0.open("t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside")
+        self.0.open(
+            "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside,reference_lag,\
+             min_follower_clearance,max_penetration",
+        )
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
@@ -167,6 +171,49 @@ impl Sink for MetricsCsv {
             }
             line.push(',');
             line.push_str(itoa::Buffer::new().format(m.followers_outside));
+            for x in [m.reference_lag_m, m.min_follower_clearance_m, m.max_penetration_m] {
+                line.push(',');
+                push_fixed(line, x, TIME_DECIMALS);
+            }
+        })
+    }
+
+    fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
+        self.0.commit()
+    }
+}
+
+/// Writes `reference.csv`: `t,sigma,x,y,vx,vy`, the reference Γ the leaders track at every
+/// recorded time (σ its arc length along the path, metres; Γ̇ in m/s), so the reference lag
+/// ‖Γ(t) − c_x(t)‖ can be recomputed from it and `leaders.csv`. With the governed reference
+/// (`leaders.reference = "governed"`) σ lags the planned time law while the body lags.
+#[derive(Debug)]
+pub struct ReferenceCsv(CsvFile);
+
+impl ReferenceCsv {
+    /// A sink writing `dir/reference.csv`.
+    pub fn new(dir: &Path) -> Self {
+        Self(CsvFile::new(dir, names::REFERENCE_CSV))
+    }
+}
+
+impl Sink for ReferenceCsv {
+    fn name(&self) -> &str {
+        names::REFERENCE_CSV
+    }
+
+    fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
+        self.0.open("t,sigma,x,y,vx,vy")
+    }
+
+    fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
+        let r = frame.reference;
+        self.0.rows(std::iter::once(r), |line, r| {
+            line.push_str(frame.t_text);
+            for x in [r.s_m, r.position.x, r.position.y, r.velocity.x, r.velocity.y] {
+                line.push(',');
+                push_fixed(line, x, STATE_DECIMALS);
+            }
         })
     }
 

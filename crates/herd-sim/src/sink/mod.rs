@@ -36,6 +36,8 @@ pub mod names {
     pub const FOLLOWERS_CSV: &str = "followers.csv";
     /// Metrics, one row per recorded time.
     pub const METRICS_CSV: &str = "metrics.csv";
+    /// Γ at every recorded time (`t,sigma,x,y,vx,vy`).
+    pub const REFERENCE_CSV: &str = "reference.csv";
     /// The smoothed reference path.
     pub const PATH_CSV: &str = "path.csv";
     /// The resolved scenario, every default filled in.
@@ -54,6 +56,7 @@ pub mod names {
         LEADERS_CSV,
         FOLLOWERS_CSV,
         METRICS_CSV,
+        REFERENCE_CSV,
         PATH_CSV,
         PATH_SVG,
         SCENARIO_TOML,
@@ -166,6 +169,7 @@ pub fn standard_sinks(scenario: &LoadedScenario, mode: RunMode, out_dir: &Path) 
         sinks.push(Box::new(csv::FollowersCsv::new(out_dir)));
     }
     sinks.push(Box::new(csv::MetricsCsv::new(out_dir)));
+    sinks.push(Box::new(csv::ReferenceCsv::new(out_dir)));
     sinks.push(Box::new(RunFiles::new(out_dir)));
     if output.figures || output.replay {
         sinks.push(Box::new(FigureSink::new(out_dir, output.figures, output.replay)));
