@@ -65,7 +65,7 @@ pub use planner::{
     Blocked, GridError, PathEnd, PathPlanner, PlanError, PlanningProblem, SmoothingError, SmoothingStop, Unreachable,
 };
 pub use reference::{
-    GovernedClock, ReferenceMode,
-    CubicSpline, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError, TrapezoidalTimeLaw,
+    CubicSpline, GovernedClock, ReferenceMode, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError,
+    TrapezoidalTimeLaw,
 };
 pub use world::{Obstacle, ObstacleContact, ObstacleShape, PolygonDefect, World, WorldError};

@@ -478,6 +478,25 @@ impl World {
         best
     }
 
+    /// The gap between obstacles `i` and `j`: the distance between their closest points
+    /// (0 when they touch), from alternating projections started at `near` (they converge to
+    /// the closest pair of two convex sets), metres.
+    pub fn gap_between(&self, i: usize, j: usize, near: Vec2) -> f64 {
+        let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
+        let mut pb = b.contact(near, j).point;
+        let mut pa = a.contact(pb, i).point;
+        for _ in 0..64 {
+            let nb = b.contact(pa, j).point;
+            let na = a.contact(nb, i).point;
+            let moved = (na - pa).norm() + (nb - pb).norm();
+            (pa, pb) = (na, nb);
+            if moved < 1e-12 {
+                break;
+            }
+        }
+        if a.contains(pb) || b.contains(pa) { 0.0 } else { (pa - pb).norm() }
+    }
+
     /// How deep the segment `[a, b]` reaches into the obstacles: the largest depth
     /// `−signed_distance` of any of its points inside any obstacle, metres; 0 when it touches
     /// none. With `obstacle`, which obstacle holds the deepest point.
@@ -557,6 +576,29 @@ mod tests {
             ],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn the_gap_between_two_obstacles_is_their_distance() {
+        let w = World::new(
+            Aabb2::new(v(-10.0, -10.0), v(10.0, 10.0)),
+            vec![
+                Obstacle::new(ObstacleShape::Circle { center: v(0.0, 1.3), radius: 0.6 }).unwrap(),
+                Obstacle::new(ObstacleShape::Circle { center: v(0.0, -1.4), radius: 0.6 }).unwrap(),
+                Obstacle::new(ObstacleShape::Rectangle {
+                    center: v(5.0, 0.0),
+                    half_extents: v(1.0, 0.5),
+                    rotation_rad: 0.0,
+                })
+                .unwrap(),
+            ],
+        )
+        .unwrap();
+        assert_relative_eq!(w.gap_between(0, 1, v(-2.0, 0.0)), 1.5, epsilon = 1e-9);
+        // Circle to box: from (0, -1.4) r 0.6 to the box's left face at x = 4.
+        let d = w.gap_between(1, 2, v(2.0, 0.0));
+        let exact = (v(4.0, -0.5) - v(0.0, -1.4)).norm() - 0.6;
+        assert_relative_eq!(d, exact, epsilon = 1e-6);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The `[leaders]` table of a scenario.
 
-use herd_core::{InvalidKey, ReferenceMode};
 use herd_core::error::{Short, require_finite, require_non_negative, require_positive};
+use herd_core::{InvalidKey, ReferenceMode};
 use serde::{Deserialize, Serialize};
 
 /// Largest accepted `count` (a guard against absurd allocations from a typo).
@@ -101,7 +101,8 @@ pub struct LeadersConfig {
     /// or `"timed"` (the paper's Γ(t)).
     pub reference: ReferenceMode,
     /// e₀ of the governed reference, metres: the reference runs at its planned pace while
-    /// ‖Γ − c_x‖ ≤ e₀, slows down linearly beyond and waits from 2e₀ on. Default 0.5.
+    /// ‖Γ − c_x‖ ≤ e₀, slows down linearly beyond and waits from 2e₀ on. Default 1.5 (the
+    /// head servo then pushes hard enough to squeeze a 1 m ladder through a 1 m gate).
     pub reference_lag_m: f64,
     /// d_min: the clearance the safety filter keeps, metres. Default 0.05.
     pub min_clearance_m: f64,
@@ -130,7 +131,7 @@ impl Default for LeadersConfig {
             integrator: IntegratorKind::SemiImplicitEuler,
             init_perturbation_m: 0.0,
             reference: ReferenceMode::Governed,
-            reference_lag_m: 0.5,
+            reference_lag_m: 1.5,
             min_clearance_m: 0.05,
         }
     }

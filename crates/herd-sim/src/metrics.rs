@@ -101,7 +101,10 @@ impl MetricsTally {
             min_leader_clearance_m: self.min_clearance_m.is_finite().then_some(self.min_clearance_m),
             max_followers_outside: self.max_outside as u64,
             reference_lag_max_m: self.lag_max_m,
-            min_follower_clearance_m: self.min_follower_clearance_m.is_finite().then_some(self.min_follower_clearance_m),
+            min_follower_clearance_m: self
+                .min_follower_clearance_m
+                .is_finite()
+                .then_some(self.min_follower_clearance_m),
             max_penetration_m: self.max_penetration_m,
             strain_bound_exceeded: self.max_strain > herd_leaders::LEMMA_STRAIN_BOUND,
         }

@@ -224,7 +224,11 @@ impl fmt::Display for Outcome {
                     write!(f, "; inside at {times} recorded times, {} m deep at most", Short(*max_penetration_m))?;
                 }
                 if let Some(then) = then {
-                    write!(f, "; the run went on (sim.on_collision = \"record\"): {} ({then})", then.status().as_str())?;
+                    write!(
+                        f,
+                        "; the run went on (sim.on_collision = \"record\"): {} ({then})",
+                        then.status().as_str()
+                    )?;
                 }
                 Ok(())
             }
@@ -256,10 +260,9 @@ impl fmt::Display for Stall {
                     if list.is_empty() { String::new() } else { format!(" (between {})", list.join(" and ")) }
                 )
             }
-            StallCause::HeldAt { obstacle, clearance_m } => write!(
-                f,
-                "the leaders are held at obstacle world.obstacles[{obstacle}] (clearance {clearance_m:.3} m)"
-            ),
+            StallCause::HeldAt { obstacle, clearance_m } => {
+                write!(f, "the leaders are held at obstacle world.obstacles[{obstacle}] (clearance {clearance_m:.3} m)")
+            }
             StallCause::NotFollowing => f.write_str("the body does not follow the reference"),
         }
     }

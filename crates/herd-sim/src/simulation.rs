@@ -27,20 +27,20 @@
 //! ```
 
 use crate::memory::{MemoryEstimate, memory_budget};
-use crate::outcome::{Collider, Collision, Stall, StallCause};
-use crate::scenario::OnCollision;
-use herd_core::{GovernedClock, ReferenceMode};
 use crate::metrics::{MetricsRow, MetricsTally};
+use crate::outcome::{Collider, Collision, Stall, StallCause};
 use crate::outcome::{Divergence, Outcome};
 use crate::output::{FolderLock, clear_run_outputs, ensure_dir, write_atomic};
 use crate::plan::plan;
 use crate::registry::Registries;
 use crate::run::{RunMode, RunObserver, RunReport};
+use crate::scenario::OnCollision;
 use crate::sink::{FollowerFrame, Frame, RunEnd, RunStart, Sink, names, standard_sinks};
 use crate::summary::RunSummary;
 use crate::world::{StaticWorld, WorldModel};
 use crate::{LoadedScenario, SimError};
 use herd_core::rng::{Stream, seeded_stream};
+use herd_core::{GovernedClock, ReferenceMode};
 use herd_core::{InvalidKey, LeaderDomain, Mesh, PathPlanner, ReferenceSample, ReferenceTrajectory, Vec2, World};
 use herd_followers::{Coverage, CoverageLaw, FollowerError, FollowerLocation, FollowerModel, SingleIntegrator};
 use herd_leaders::{LeaderError, LeaderNetwork};
@@ -324,17 +324,24 @@ fn stall_cause(network: &LeaderNetwork, world: &World, cfg: &herd_leaders::Leade
         .collect();
     let bound = herd_leaders::LEMMA_STRAIN_BOUND;
     let needed_m = cfg.spacing_m * (1.0 - bound) + 2.0 * cfg.min_clearance_m;
+    // The passage a rung faces: the gap between the two obstacles its leaders sense.
     let narrowest = (0..x.len() / 2)
         .filter_map(|r| {
             let (a, b) = (2 * r, 2 * r + 1);
-            let ((oa, da), (ob, db)) = (near[a]?, near[b]?);
-            (oa != ob).then(|| ((x[a] - x[b]).norm() + da + db, oa, ob))
+            let ((oa, _), (ob, _)) = (near[a]?, near[b]?);
+            (oa != ob).then(|| (world.gap_between(oa, ob, 0.5 * (x[a] + x[b])), oa, ob))
         })
         .min_by(|p, q| p.0.total_cmp(&q.0));
     if let Some((width_m, oa, ob)) = narrowest.filter(|w| w.0 < needed_m) {
         let mut obstacles = vec![oa.min(ob), oa.max(ob)];
         obstacles.dedup();
-        return StallCause::TooNarrow { width_m, needed_m, strain: network.monitor().max_abs_strain(), bound, obstacles };
+        return StallCause::TooNarrow {
+            width_m,
+            needed_m,
+            strain: network.monitor().max_abs_strain(),
+            bound,
+            obstacles,
+        };
     }
     match near.iter().flatten().min_by(|p, q| p.1.total_cmp(&q.1)) {
         Some(&(obstacle, clearance_m)) => StallCause::HeldAt { obstacle, clearance_m },
@@ -591,8 +598,13 @@ impl Simulation {
         };
         let x = self.network.positions();
         let leader_depth = x.iter().map(|p| -world.signed_distance(*p)).fold(0.0, f64::max);
-        let spring_depth =
-            self.network.ladder().edges().iter().map(|e| world.segment_penetration(x[e.a], x[e.b]).0).fold(0.0, f64::max);
+        let spring_depth = self
+            .network
+            .ladder()
+            .edges()
+            .iter()
+            .map(|e| world.segment_penetration(x[e.a], x[e.b]).0)
+            .fold(0.0, f64::max);
         let mut row = MetricsRow {
             t_s,
             tracking_error_m,

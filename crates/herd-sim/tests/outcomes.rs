@@ -150,8 +150,8 @@ fn the_governed_reference_waits_and_the_timed_one_does_not() {
         (sim.reference().position - sim.leaders().head_center()).norm()
     };
     let (governed, timed) = (lag_after("governed"), lag_after("timed"));
-    assert!(governed <= 2.0 * 0.5 + 0.05, "governed lag {governed}");
-    assert!(timed > 3.0, "timed lag {timed}");
+    assert!(governed <= 2.0 * 1.5 + 0.05, "governed lag {governed}");
+    assert!(timed > 4.0, "timed lag {timed}");
 }
 
 #[test]
