@@ -507,7 +507,7 @@ impl World {
         let seg_box = Aabb2::new(a.inf(&b), a.sup(&b));
         let mut best = (0.0, None);
         for (i, o) in self.obstacles.iter().enumerate() {
-            if box_gap(&seg_box, &o.aabb) > 0.0 {
+            if box_gap(&seg_box, &o.aabb) > 0.0 || o.segment_distance(a, b) > 0.0 {
                 continue;
             }
             let depth = |t: f64| {

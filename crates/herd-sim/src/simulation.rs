@@ -238,6 +238,7 @@ impl SimulationBuilder {
             t_max_s,
             progress: Progress { best_sigma_m: 0.0, since_s: 0.0 },
             collisions: None,
+            head_sigma_m: 0.0,
         };
         let start = RunStart {
             scenario: &sim.scenario,
@@ -302,6 +303,8 @@ pub struct Simulation {
     progress: Progress,
     /// Collisions so far (with `sim.on_collision = "record"`): first, deepest, times.
     collisions: Option<(Collision, f64, u64)>,
+    /// The head's arc length along the path at the last recorded time (of its nearest point).
+    head_sigma_m: f64,
 }
 
 /// The best progress of the head along the path and since when it has not improved.
@@ -444,9 +447,8 @@ impl Simulation {
         let stepped = self.network.step(&reference, self.world.world(), dt);
         self.step = k;
         if self.scenario.config.leaders.reference == ReferenceMode::Governed {
-            let lag = (self.clock.sample(&self.planned.trajectory, k as f64 * dt).position
-                - self.network.head_center())
-            .norm();
+            // The lag against this step's reference point (within Γ̇·dt of the one at its end).
+            let lag = (reference.position - self.network.head_center()).norm();
             self.clock.advance(dt, lag);
         }
         let monitor = self.network.monitor();
@@ -563,7 +565,8 @@ impl Simulation {
     fn stalled(&mut self, t_s: f64, goal_distance_m: f64) -> Option<Stall> {
         let path = self.planned.trajectory.path();
         let head = self.network.head_center();
-        let (sigma_m, _) = path.nearest(head);
+        // From this recorded time's E_Γ (`record` runs first).
+        let sigma_m = self.head_sigma_m;
         if sigma_m > self.progress.best_sigma_m + PROGRESS_M {
             self.progress = Progress { best_sigma_m: sigma_m, since_s: t_s };
             return None;
@@ -585,7 +588,8 @@ impl Simulation {
         crate::format::push_fixed(&mut t_text, t_s, crate::format::TIME_DECIMALS);
         let world = self.world.world();
         let positions = self.network.positions();
-        let tracking_error_m = self.planned.trajectory.path().nearest(self.network.head_center()).1;
+        let (head_sigma_m, tracking_error_m) = self.planned.trajectory.path().nearest(self.network.head_center());
+        self.head_sigma_m = head_sigma_m;
         // The leaders' monitor sees obstacles only within their sensing range; the metric is
         // the true distance from every leader to every obstacle surface (+∞ without obstacles).
         let min_clearance_m = positions.iter().map(|p| world.distance(*p)).fold(f64::INFINITY, f64::min);

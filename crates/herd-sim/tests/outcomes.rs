@@ -143,15 +143,15 @@ fn the_governed_reference_waits_and_the_timed_one_does_not() {
         .unwrap()
     };
     let lag_after = |mode: &str| {
-        let s = scenario(&format!("[leaders]\nreference = \"{mode}\"\n[sim]\nstall_s = 100.0\nt_max_s = 12.0\n"));
+        let s = scenario(&format!("[leaders]\nreference = \"{mode}\"\n[sim]\nstall_s = 100.0\nt_max_s = 16.0\n"));
         let mut sim =
             Simulation::builder(s).world_model(Box::new(herd_sim::world::StaticWorld(wall()))).build().unwrap();
-        sim.run_until(12.0).unwrap();
+        sim.run_until(16.0).unwrap();
         (sim.reference().position - sim.leaders().head_center()).norm()
     };
     let (governed, timed) = (lag_after("governed"), lag_after("timed"));
     assert!(governed <= 2.0 * 1.5 + 0.05, "governed lag {governed}");
-    assert!(timed > 4.0, "timed lag {timed}");
+    assert!(timed > 2.0 * governed, "timed lag {timed}, governed {governed}");
 }
 
 #[test]
