@@ -54,6 +54,24 @@ pub enum IntegratorKind {
     Rk4,
 }
 
+/// How the leaders respond to obstacles (MATH.md §2.6, §2.8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObstacleResponse {
+    /// `"barrier"`: the paper's sensing force, and after each step's velocity update a
+    /// safety filter on every leader's velocity, `v·n ≥ −α (d − d_min)` for every obstacle
+    /// it senses ([`crate::barrier`]). No leader that starts at least `min_clearance_m` from
+    /// every obstacle ever comes closer, whatever the other forces.
+    #[default]
+    Barrier,
+    /// `"capped"`: the paper's sensing force only, saturated at `max_sensing_force`; a
+    /// tracking push larger than that can drive a leader into an obstacle.
+    Capped,
+}
+
+/// Largest accepted `barrier_rate`, 1/s (with `barrier_rate · dt_s ≤ 1` checked per run).
+pub const MAX_BARRIER_RATE: f64 = 1e6;
+
 /// `[leaders]`: the ladder and its gains.
 ///
 /// Every key is optional; a missing key takes the value of [`LeadersConfig::default`],
@@ -97,12 +115,23 @@ pub struct LeadersConfig {
     /// vector drawn **uniformly from the disk of this radius** (so this is the maximum offset,
     /// not a standard deviation). Default 0 (start exactly at rest).
     pub init_perturbation_m: f64,
+    /// `"barrier"` (default: sensing force plus the safety filter) or `"capped"` (the
+    /// paper's sensing force only).
+    pub obstacle_response: ObstacleResponse,
+    /// d_min, metres: the clearance the safety filter keeps from every obstacle, ≥ 0 and (with
+    /// `"barrier"`) < `safe_distance_m`. Default 0.05.
+    pub min_clearance_m: f64,
+    /// α, 1/s: the safety filter lets a leader approach an obstacle at most at
+    /// `α (d − d_min)`; > 0, at most 10⁶, and `barrier_rate · dt_s ≤ 1` is required
+    /// ([`crate::LeaderNetwork::check_time_step`]). Default 20.
+    pub barrier_rate: f64,
 }
 
 impl Default for LeadersConfig {
     /// MATH.md §7: M = 10, l0 = 1 m, m = 1 kg, κ = 200 N/m, c = 4 N·s/m (isotropic),
     /// k3 = 0.5, k_v = 5, k2 = 1, k4 = 50, k1 = 0.5, δ = 0.2 m, R_s = 1 m, F_max = 20 N,
-    /// semi-implicit Euler, no initial perturbation.
+    /// semi-implicit Euler, no initial perturbation; the safety filter on, with d_min = 0.05 m
+    /// and α = 20 1/s (so `dt_s ≤ 0.05 s`, above the stability limit 0.039 s).
     fn default() -> Self {
         Self {
             count: 10,
@@ -121,6 +150,9 @@ impl Default for LeadersConfig {
             max_sensing_force: 20.0,
             integrator: IntegratorKind::SemiImplicitEuler,
             init_perturbation_m: 0.0,
+            obstacle_response: ObstacleResponse::Barrier,
+            min_clearance_m: 0.05,
+            barrier_rate: 20.0,
         }
     }
 }
@@ -132,7 +164,9 @@ impl LeadersConfig {
     /// Proposition 1); `spacing_m`, `mass_kg`, `stiffness` and `sensing_range_m` must be > 0.
     /// The keys that enter the stability limit are bounded so that it is always a finite
     /// positive number ([`MAX_SPACING_M`], [`MASS_RANGE_KG`], [`MIN_STIFFNESS`],
-    /// [`MAX_FORCE_GAIN`], [`MAX_RATE_GAIN`]).
+    /// [`MAX_FORCE_GAIN`], [`MAX_RATE_GAIN`]). `min_clearance_m` and `barrier_rate` are
+    /// checked with either `obstacle_response`; `min_clearance_m < safe_distance_m` only with
+    /// `"barrier"` (so a `"capped"` table that was valid before stays valid).
     pub fn validate(&self) -> Result<(), InvalidKey> {
         if self.count < 4 || !self.count.is_multiple_of(2) {
             return Err(InvalidKey::new("count", format!("must be even and >= 4, got {}", self.count)));
@@ -195,7 +229,42 @@ impl LeadersConfig {
                 ),
             ));
         }
+        require_non_negative("min_clearance_m", self.min_clearance_m)?;
+        if self.obstacle_response == ObstacleResponse::Barrier && self.min_clearance_m >= self.safe_distance_m {
+            return Err(InvalidKey::new(
+                "min_clearance_m",
+                format!(
+                    "must be < safe_distance_m ({}) with obstacle_response = \"barrier\", got {}",
+                    Short(self.safe_distance_m),
+                    Short(self.min_clearance_m)
+                ),
+            ));
+        }
+        require_positive("barrier_rate", self.barrier_rate)?;
+        require_at_most("barrier_rate", self.barrier_rate, MAX_BARRIER_RATE, "1/s")?;
         Ok(())
+    }
+
+    /// Fails unless the safety filter's discrete condition holds for `dt_s`:
+    /// `barrier_rate · dt_s ≤ 1` (MATH.md §2.8; above it a leader could overshoot d_min
+    /// in one step). Always `Ok` with `obstacle_response = "capped"`. The error names
+    /// `barrier_rate` (relative to `[leaders]`) and says which `dt_s` would do.
+    pub fn check_barrier_time_step(&self, dt_s: f64) -> Result<(), InvalidKey> {
+        if self.obstacle_response == ObstacleResponse::Capped || self.barrier_rate * dt_s <= 1.0 {
+            return Ok(());
+        }
+        Err(InvalidKey::new(
+            "barrier_rate",
+            format!(
+                "barrier_rate × sim.dt_s must be <= 1 for the safety filter, got {} 1/s × {} s = {}: \
+                 lower leaders.barrier_rate to at most {} 1/s or sim.dt_s to at most {} s",
+                Short(self.barrier_rate),
+                Short(dt_s),
+                Short(self.barrier_rate * dt_s),
+                Short(1.0 / dt_s),
+                Short(1.0 / self.barrier_rate)
+            ),
+        ))
     }
 }
 
@@ -217,6 +286,29 @@ mod tests {
         let c = LeadersConfig::default();
         c.validate().unwrap();
         assert_eq!((c.count, c.stiffness, c.damping, c.max_sensing_force), (10, 200.0, 4.0, 20.0));
+        assert_eq!((c.obstacle_response, c.min_clearance_m, c.barrier_rate), (ObstacleResponse::Barrier, 0.05, 20.0));
+    }
+
+    #[test]
+    fn capped_keeps_todays_validation_and_skips_the_barrier_time_step() {
+        // With "capped", d_min need not be below δ (δ = 0 was, and stays, valid).
+        let capped = LeadersConfig {
+            obstacle_response: ObstacleResponse::Capped,
+            safe_distance_m: 0.0,
+            min_clearance_m: 0.05,
+            ..Default::default()
+        };
+        capped.validate().unwrap();
+        capped.check_barrier_time_step(1.0).unwrap();
+        let barrier = LeadersConfig { obstacle_response: ObstacleResponse::Barrier, ..capped };
+        assert_eq!(barrier.validate().unwrap_err().key, "min_clearance_m");
+        // α dt ≤ 1 exactly at the limit; above it the message names both keys.
+        let d = LeadersConfig::default();
+        d.check_barrier_time_step(0.05).unwrap();
+        let err = d.check_barrier_time_step(0.1).unwrap_err();
+        assert_eq!(err.key, "barrier_rate");
+        assert!(err.message.contains("sim.dt_s") && err.message.contains("20 1/s × 0.1 s = 2"), "{err}");
+        assert!(err.message.contains("at most 10 1/s or sim.dt_s to at most 0.05 s"), "{err}");
     }
 
     #[test]
@@ -260,6 +352,16 @@ mod tests {
             ),
             (LeadersConfig { tracking_gain: 1e300, ..Default::default() }, "tracking_gain", "got 1e300"),
             (LeadersConfig { orienting_gain: 1e13, ..Default::default() }, "orienting_gain", "<= 1e12 N/m"),
+            (LeadersConfig { min_clearance_m: -0.01, ..Default::default() }, "min_clearance_m", "must be >= 0"),
+            (LeadersConfig { min_clearance_m: f64::NAN, ..Default::default() }, "min_clearance_m", "finite"),
+            (
+                LeadersConfig { min_clearance_m: 0.2, ..Default::default() },
+                "min_clearance_m",
+                "must be < safe_distance_m (0.2) with obstacle_response = \"barrier\", got 0.2",
+            ),
+            (LeadersConfig { barrier_rate: 0.0, ..Default::default() }, "barrier_rate", "must be > 0, got 0"),
+            (LeadersConfig { barrier_rate: f64::INFINITY, ..Default::default() }, "barrier_rate", "finite"),
+            (LeadersConfig { barrier_rate: 2e6, ..Default::default() }, "barrier_rate", "must be <= 1e6 1/s"),
         ];
         for (cfg, key, msg) in cases {
             let err = cfg.validate().unwrap_err();

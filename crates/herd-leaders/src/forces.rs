@@ -132,17 +132,46 @@ pub fn tracking_force(x_k: Vec2, v_k: Vec2, x_partner: Vec2, head: &HeadReferenc
     p.mass_kg * p.tracking_servo * (v_ref - v_k) + half_m * (p.friction * head.velocity + p.mass_kg * head.acceleration)
 }
 
-/// Orienting couple on a head leader (MATH.md §2.5): `−k4 ((x_k − x_partner)·τ) τ` with unit
-/// τ; for leader 1 this is `−k4 ((x1 − x2)·τ) τ`, for leader 2 its negative. Zero when τ is
-/// zero or not finite.
+/// Orienting couple on the head rung (MATH.md §2.5): the force on leader 1 (the right head
+/// leader, index 0) is
+///
+/// ```text
+/// f_orient^1 = −k4 ((x1 − x2)·τ) ((1 + ĥ·τ)/2)² ĥ,        f_orient^2 = −f_orient^1,
+/// ```
+///
+/// with unit τ and ĥ the unit normal of the rung pointing forward (x1 − x2 turned by +90°,
+/// which is τ itself when the ladder is aligned). The paper's couple, `−k4 ((x1 − x2)·τ) τ`,
+/// also pushes along the rung: with ψ the angle from the body's heading ĥ to τ and
+/// ℓ = ‖x1 − x2‖ it compresses the rung by `k4 ℓ sin²ψ` (the whole force at ψ = 90°, where it
+/// exerts no torque at all). This one acts perpendicular to the rung only, so it turns the
+/// rung and never compresses or stretches it. Its torque is
+///
+/// ```text
+/// T(ψ) = k4 ℓ² sin ψ cos⁴(ψ/2)        (the paper's: k4 ℓ² sin ψ cos ψ)
+/// ```
+///
+/// * the two agree to third order in ψ (both `k4 ℓ² (ψ − 2ψ³/3 + O(ψ⁵))`), and the force
+///   differs from the paper's by O(ψ²) (the compression): the linearised operators and the
+///   time-step limit are unchanged, and small misalignments (curves) turn as before;
+/// * T > 0 on the whole of 0 < ψ < 180°: no equilibrium at 90°, and the body turns the short
+///   way, towards τ (k4 ℓ²/4 at ψ = 90°);
+/// * its largest value, 0.518 k4 ℓ² at ψ ≈ 48°, is within 4 % of the paper's 0.5 k4 ℓ² (at
+///   45°), so it bends the first mesh no more than the paper's couple does: the full
+///   `k4 ℓ² sin ψ` would (peak strains above e* when started 90° off).
+///
+/// Zero when τ is zero or not finite, or when the two leaders coincide.
 #[inline]
-pub fn orienting_force(x_k: Vec2, x_partner: Vec2, tangent: Vec2, orienting_gain: f64) -> Vec2 {
+pub fn orienting_couple(x1: Vec2, x2: Vec2, tangent: Vec2, orienting_gain: f64) -> Vec2 {
     let n = tangent.norm();
-    if !(n > 0.0 && n.is_finite()) {
+    let rung = x1 - x2;
+    let len = rung.norm();
+    if !(n > 0.0 && n.is_finite() && len > 0.0) {
         return Vec2::zeros();
     }
     let tau = tangent / n;
-    -orienting_gain * (x_k - x_partner).dot(&tau) * tau
+    let forward = Vec2::new(-rung.y, rung.x) / len;
+    let half_cos = 0.5 * (1.0 + forward.dot(&tau));
+    -orienting_gain * rung.dot(&tau) * half_cos * half_cos * forward
 }
 
 /// Internal force on leader k: `Σ_{l ∈ N_k} (s_kl + d_kl)`.
@@ -169,7 +198,12 @@ pub fn leader_force(view: &LocalView<'_>) -> Vec2 {
         && let Some(partner) = view.neighbours.iter().find(|n| n.index == head.partner)
     {
         f += tracking_force(view.position, view.velocity, partner.position, head, p);
-        f += orienting_force(view.position, partner.position, head.tangent, p.orienting_gain);
+        // Leader 1 (the lower index) is on the right; leader 2 takes the exact negative.
+        f += if view.index < head.partner {
+            orienting_couple(view.position, partner.position, head.tangent, p.orienting_gain)
+        } else {
+            -orienting_couple(partner.position, view.position, head.tangent, p.orienting_gain)
+        };
     }
     f
 }
@@ -204,15 +238,51 @@ mod tests {
     }
 
     #[test]
-    fn orienting_is_a_pure_couple_and_zero_when_perpendicular() {
+    fn orienting_turns_the_rung_and_matches_the_paper_to_first_order() {
         let tau = Vec2::new(1.0, 0.0);
-        let (x1, x2) = (Vec2::new(0.3, -0.5), Vec2::new(0.0, 0.5));
-        let f1 = orienting_force(x1, x2, tau, 50.0);
-        let f2 = orienting_force(x2, x1, tau, 50.0);
-        assert!((f1 + f2).norm() < 1e-15);
-        assert!((f1 - Vec2::new(-15.0, 0.0)).norm() < 1e-12);
-        assert_eq!(orienting_force(Vec2::new(0.0, -0.5), x2, 3.0 * tau, 50.0), Vec2::zeros());
-        assert_eq!(orienting_force(x1, x2, Vec2::zeros(), 50.0), Vec2::zeros());
+        let paper = |x1: Vec2, x2: Vec2| -50.0 * (x1 - x2).dot(&tau) * tau;
+        // Aligned (rung ⊥ τ): no force; τ of any length, zero τ or coincident leaders: none.
+        let (x1, x2) = (Vec2::new(0.0, -0.5), Vec2::new(0.0, 0.5));
+        assert_eq!(orienting_couple(x1, x2, 3.0 * tau, 50.0), Vec2::zeros());
+        assert_eq!(orienting_couple(x1, x2, Vec2::zeros(), 50.0), Vec2::zeros());
+        assert_eq!(orienting_couple(x1, x1, tau, 50.0), Vec2::zeros());
+        // Perpendicular to the rung, for any misalignment.
+        let x1 = Vec2::new(0.3, -0.5);
+        let rung = x1 - x2;
+        let f = orienting_couple(x1, x2, tau, 50.0);
+        assert!(f.dot(&rung).abs() < 1e-12);
+        // 90° off (the body heading +y, leader 1 at +x): the paper's force is all along the
+        // rung (a compression of k4 ℓ = 50 N); this one is k4 ℓ/4 = 12.5 N backwards on leader
+        // 1, turning the body clockwise, the short way to τ = +x.
+        let (x1, x2) = (Vec2::new(0.5, 0.0), Vec2::new(-0.5, 0.0));
+        assert!((paper(x1, x2) - Vec2::new(-50.0, 0.0)).norm() < 1e-12);
+        assert!((orienting_couple(x1, x2, tau, 50.0) - Vec2::new(0.0, -12.5)).norm() < 1e-12);
+        // Torque k4 ℓ² sin ψ cos⁴(ψ/2) on a unit rung at heading ψ (leader 1 on its right),
+        // against the paper's k4 ℓ² sin ψ cos ψ: equal to O(ψ⁵); positive on (0, π).
+        let torque = |psi: f64, f: &dyn Fn(Vec2, Vec2) -> Vec2| {
+            let heading = Vec2::new(psi.cos(), psi.sin());
+            let right = Vec2::new(heading.y, -heading.x);
+            let (x1, x2) = (0.5 * right, -0.5 * right);
+            let f1 = f(x1, x2);
+            // Couple: r × f1 with r = x1 − x2, negated so that turning towards τ is positive.
+            -((x1 - x2).x * f1.y - (x1 - x2).y * f1.x)
+        };
+        let ours = |x1: Vec2, x2: Vec2| orienting_couple(x1, x2, tau, 50.0);
+        for psi in [1e-3, 1e-2, 0.1] {
+            let (a, b) = (torque(psi, &ours), torque(psi, &paper));
+            assert!((a - 50.0 * psi.sin() * (0.5 * psi).cos().powi(4)).abs() < 1e-12);
+            assert!((a - b).abs() < 50.0 * psi.powi(5), "ψ = {psi}: {a} vs {b}");
+        }
+        for i in 1..180 {
+            let psi = (i as f64).to_radians();
+            assert!(torque(psi, &ours) > 0.0 && torque(psi, &ours) <= 0.519 * 50.0, "ψ = {i}°");
+        }
+        // First order at the aligned state: the forces differ by O(ε²).
+        for eps in [1e-3, 1e-4] {
+            let (x1, x2) = (Vec2::new(eps, -0.5), Vec2::new(0.0, 0.5));
+            let diff = (orienting_couple(x1, x2, tau, 50.0) - paper(x1, x2)).norm();
+            assert!(diff < 50.0 * eps * eps, "ε = {eps}: {diff}");
+        }
     }
 
     #[test]

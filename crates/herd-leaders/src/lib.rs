@@ -7,10 +7,14 @@
 //!   of every mesh ([`topology`]);
 //! - the forces, computed per leader from a local view only: springs and dampers to its
 //!   neighbours, friction, tracking and orienting on the head, obstacle sensing ([`forces`]);
+//! - the safety filter (`obstacle_response = "barrier"`, the default): a discrete
+//!   control-barrier condition on each leader's velocity that keeps it `min_clearance_m` from
+//!   every obstacle whatever the other forces, proved by convexity ([`barrier`]);
 //! - the state and its integrators (semi-implicit Euler, RK4), with the time-step limit
 //!   derived from the linearised network ([`network`], [`stability`]);
 //! - per-step monitors: strains against the Lemma's bound, mesh convexity and area, obstacle
-//!   clearance, non-finite state ([`monitor`]);
+//!   clearance, springs crossing obstacles, the filter's activity, non-finite state
+//!   ([`monitor`]);
 //! - the `[leaders]` table of a scenario ([`config`]).
 //!
 //! It exposes its time-varying domain to layer 3 through [`herd_core::LeaderDomain`].
@@ -46,6 +50,7 @@
 //! nothing of followers. Everything is `f64`.
 #![warn(missing_docs)]
 
+pub mod barrier;
 pub mod config;
 pub mod error;
 pub mod forces;
@@ -54,7 +59,7 @@ pub mod network;
 pub mod stability;
 pub mod topology;
 
-pub use config::{DamperKind, IntegratorKind, LeadersConfig};
+pub use config::{DamperKind, IntegratorKind, LeadersConfig, ObstacleResponse};
 pub use error::LeaderError;
 pub use forces::{HeadReference, LocalView, NeighbourState, leader_force};
 pub use monitor::{EXACT_CONVEXITY_STRAIN, LEMMA_STRAIN_BOUND, NetworkMonitor};

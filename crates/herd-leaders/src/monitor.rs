@@ -1,11 +1,21 @@
 //! Cheap per-step health checks of the ladder: strains against the Lemma's bound, mesh
-//! convexity and area, obstacle clearance, head centre, non-finite state.
+//! convexity and area, obstacle clearance, springs crossing obstacles, the safety filter's
+//! activity, head centre, non-finite state.
+//!
+//! **Springs crossing an obstacle.** Every leader keeps at least its clearance d_k from every
+//! obstacle, so a spring of length ℓ between leaders a and b can touch one only if
+//! `d_a + d_b ≤ ℓ` (a point of the segment touching the obstacle is within d_a of a and d_b of
+//! b, and those two distances add up to ℓ). The clearances come from the leaders' own sensors
+//! (capped at R_s when nothing is sensed, a lower bound then), which the clearance monitor
+//! computes anyway; only the springs that fail this test are checked exactly, against the
+//! obstacles whose bounding box meets the spring's ([`herd_core::Obstacle::segment_distance`]).
+//! Away from obstacles that costs one addition and comparison per spring.
 
 use crate::config::LeadersConfig;
 use crate::forces::sense_obstacles;
 use crate::topology::Ladder;
 use herd_core::geom::{min_corner_cross, signed_area};
-use herd_core::{Vec2, World};
+use herd_core::{Aabb2, Vec2, World};
 
 /// The Lemma's strain bound `e* = (2 − √2)/(2 + √2) = 3 − 2√2 ≈ 0.171573`: with every
 /// |strain| below it no spring triangle degenerates, so every mesh stays strictly convex
@@ -37,6 +47,16 @@ pub struct NetworkMonitor {
     min_obstacle_distance_m: f64,
     closest_leader: Option<usize>,
     min_obstacle_distance_seen_m: f64,
+    min_clearance_violation_steps: u64,
+    /// Per leader: distance to the nearest sensed obstacle, at most R_s (a lower bound on the
+    /// true distance; R_s when nothing is sensed).
+    clearance_lower_bound_m: Vec<f64>,
+    springs_crossing: usize,
+    spring_crossing_steps: u64,
+    first_crossing: Option<(u64, usize)>,
+    barrier_active_leaders: usize,
+    barrier_activations: u64,
+    barrier_steps: u64,
     head_center: Vec2,
     non_finite: Option<(usize, &'static str)>,
 }
@@ -59,6 +79,14 @@ impl NetworkMonitor {
             min_obstacle_distance_m: f64::INFINITY,
             closest_leader: None,
             min_obstacle_distance_seen_m: f64::INFINITY,
+            min_clearance_violation_steps: 0,
+            clearance_lower_bound_m: vec![0.0; ladder.leader_count()],
+            springs_crossing: 0,
+            spring_crossing_steps: 0,
+            first_crossing: None,
+            barrier_active_leaders: 0,
+            barrier_activations: 0,
+            barrier_steps: 0,
             head_center: Vec2::zeros(),
             non_finite: None,
         }
@@ -77,10 +105,37 @@ impl NetworkMonitor {
                 break;
             }
         }
+        self.min_obstacle_distance_m = f64::INFINITY;
+        self.closest_leader = None;
+        if let Some(world) = world {
+            for (k, &xk) in x.iter().enumerate() {
+                let d = sense_obstacles(xk, world, p).min_distance_m;
+                self.clearance_lower_bound_m[k] = d.min(p.sensing_range_m);
+                if d < self.min_obstacle_distance_m {
+                    self.min_obstacle_distance_m = d;
+                    self.closest_leader = Some(k);
+                }
+            }
+        }
+        self.min_obstacle_distance_seen_m = self.min_obstacle_distance_seen_m.min(self.min_obstacle_distance_m);
+        if self.min_obstacle_distance_m < p.min_clearance_m {
+            self.min_clearance_violation_steps += 1;
+        }
         self.max_abs_strain = 0.0;
         self.strain_violation_edges = 0;
+        self.springs_crossing = 0;
+        let mut first_crossing = None;
         for (i, e) in ladder.edges().iter().enumerate() {
-            let s = (x[e.a] - x[e.b]).norm() / e.spring.rest_length_m - 1.0;
+            let len = (x[e.a] - x[e.b]).norm();
+            if let Some(world) = world
+                // A NaN length or clearance fails this test and goes on to the exact one.
+                && !(self.clearance_lower_bound_m[e.a] + self.clearance_lower_bound_m[e.b] > len)
+                && segment_touches_obstacle(world, x[e.a], x[e.b])
+            {
+                self.springs_crossing += 1;
+                first_crossing.get_or_insert(i);
+            }
+            let s = len / e.spring.rest_length_m - 1.0;
             self.strain[i] = s;
             // NaN strains count as violations.
             if s.is_nan() || s.abs() >= LEMMA_STRAIN_BOUND {
@@ -93,6 +148,10 @@ impl NetworkMonitor {
         }
         if self.strain_violation_edges > 0 {
             self.strain_violation_steps += 1;
+        }
+        if let Some(edge) = first_crossing {
+            self.spring_crossing_steps += 1;
+            self.first_crossing.get_or_insert((self.steps, edge));
         }
         self.peak_abs_strain = self.peak_abs_strain.max(self.max_abs_strain);
         self.non_convex_meshes = 0;
@@ -111,23 +170,20 @@ impl NetworkMonitor {
         if self.non_convex_meshes > 0 {
             self.non_convex_steps += 1;
         }
-        self.min_obstacle_distance_m = f64::INFINITY;
-        self.closest_leader = None;
-        if let Some(world) = world {
-            for (k, &xk) in x.iter().enumerate() {
-                let d = sense_obstacles(xk, world, p).min_distance_m;
-                if d < self.min_obstacle_distance_m {
-                    self.min_obstacle_distance_m = d;
-                    self.closest_leader = Some(k);
-                }
-            }
-        }
-        self.min_obstacle_distance_seen_m = self.min_obstacle_distance_seen_m.min(self.min_obstacle_distance_m);
         self.head_center = 0.5 * (x[0] + x[1]);
     }
 
     pub(crate) fn count_step(&mut self) {
         self.steps += 1;
+    }
+
+    /// Records how many leaders' velocities the safety filter changed in this step.
+    pub(crate) fn record_barrier(&mut self, active_leaders: usize) {
+        self.barrier_active_leaders = active_leaders;
+        self.barrier_activations += active_leaders as u64;
+        if active_leaders > 0 {
+            self.barrier_steps += 1;
+        }
     }
 
     /// Steps taken.
@@ -216,6 +272,50 @@ impl NetworkMonitor {
         self.min_obstacle_distance_seen_m
     }
 
+    /// Number of monitored states (construction and each step) with some leader closer to an
+    /// obstacle than `min_clearance_m` (counted with either `obstacle_response`; with
+    /// `"barrier"` it stays 0 for a network that starts clear).
+    pub fn min_clearance_violation_steps(&self) -> u64 {
+        self.min_clearance_violation_steps
+    }
+
+    /// Number of springs (edges) whose segment now touches or crosses an obstacle.
+    pub fn springs_crossing(&self) -> usize {
+        self.springs_crossing
+    }
+
+    /// Number of steps after which some spring touched or crossed an obstacle.
+    pub fn spring_crossing_steps(&self) -> u64 {
+        self.spring_crossing_steps
+    }
+
+    /// The first spring ever seen touching or crossing an obstacle: its index in
+    /// [`Ladder::edges`] (the lowest one, if several did at that step).
+    pub fn first_crossing_edge(&self) -> Option<usize> {
+        self.first_crossing.map(|(_, edge)| edge)
+    }
+
+    /// The step after which [`Self::first_crossing_edge`] was seen.
+    pub fn first_crossing_step(&self) -> Option<u64> {
+        self.first_crossing.map(|(step, _)| step)
+    }
+
+    /// Number of leaders whose velocity the safety filter changed in the last step.
+    pub fn barrier_active_leaders(&self) -> usize {
+        self.barrier_active_leaders
+    }
+
+    /// Filter activations since construction: the sum over steps of
+    /// [`Self::barrier_active_leaders`] (0 with `obstacle_response = "capped"`).
+    pub fn barrier_activations(&self) -> u64 {
+        self.barrier_activations
+    }
+
+    /// Number of steps in which the safety filter changed some leader's velocity.
+    pub fn barrier_steps(&self) -> u64 {
+        self.barrier_steps
+    }
+
     /// Head centre `c_x = (x1 + x2)/2`.
     pub fn head_center(&self) -> Vec2 {
         self.head_center
@@ -225,4 +325,11 @@ impl NetworkMonitor {
     pub fn non_finite(&self) -> Option<(usize, &'static str)> {
         self.non_finite
     }
+}
+
+/// True when the segment `[a, b]` touches some obstacle (exact, parry), checking only the
+/// obstacles whose bounding box meets the segment's.
+fn segment_touches_obstacle(world: &World, a: Vec2, b: Vec2) -> bool {
+    let seg_box = Aabb2::new(a.inf(&b), a.sup(&b));
+    world.obstacles().iter().any(|o| seg_box.intersects(&o.aabb()) && o.segment_distance(a, b) <= 0.0)
 }

@@ -1,6 +1,7 @@
 //! The leader network: state, integrators, monitors and the [`LeaderDomain`] seam.
 
-use crate::config::{IntegratorKind, LeadersConfig};
+use crate::barrier::{filter_velocity, satisfies_barrier};
+use crate::config::{IntegratorKind, LeadersConfig, ObstacleResponse};
 use crate::error::LeaderError;
 use crate::forces::{HeadReference, LocalView, NeighbourState, leader_force, sense_obstacles};
 use crate::monitor::NetworkMonitor;
@@ -14,6 +15,9 @@ use herd_core::{LeaderDomain, Mesh, Pose2, ReferenceSample, Vec2, World};
 #[derive(Clone, Debug)]
 struct Workspace {
     force: Vec<Vec2>,
+    /// Per leader, the nearest sensed obstacle distance at the start of the step (+∞ for
+    /// none), from the force evaluation's sensing; the safety filter's first test.
+    nearest_m: Vec<f64>,
     neighbours: Vec<NeighbourState>,
     x0: Vec<Vec2>,
     v0: Vec<Vec2>,
@@ -29,6 +33,7 @@ impl Workspace {
         let z = |n: usize| vec![Vec2::zeros(); n];
         Self {
             force: z(m),
+            nearest_m: vec![f64::INFINITY; m],
             neighbours: Vec::with_capacity(max_degree),
             x0: z(rk),
             v0: z(rk),
@@ -155,7 +160,10 @@ impl LeaderNetwork {
         self.limits.limit_s(self.config.integrator)
     }
 
-    /// Fails unless `0 < dt_s ≤` [`Self::stability_limit_s`].
+    /// Fails unless `0 < dt_s ≤` [`Self::stability_limit_s`] and, with
+    /// `obstacle_response = "barrier"`, `barrier_rate · dt_s ≤ 1` (the safety filter's
+    /// discrete condition, MATH.md §2.8): that one is a [`LeaderError::Config`] naming
+    /// `barrier_rate`, whose message names `sim.dt_s` too.
     pub fn check_time_step(&self, dt_s: f64) -> Result<(), LeaderError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(LeaderError::InvalidTimeStep { dt_s });
@@ -167,6 +175,7 @@ impl LeaderNetwork {
         if dt_s > limit_s {
             return Err(LeaderError::TimeStepTooLarge { dt_s, limit_s });
         }
+        self.config.check_barrier_time_step(dt_s)?;
         Ok(())
     }
 
@@ -217,12 +226,15 @@ impl LeaderNetwork {
     pub fn compute_forces(&mut self, reference: &ReferenceSample, world: &World) -> &[Vec2] {
         let head = head_reference(reference, 0.0);
         let env = ForceEnvironment { ladder: &self.ladder, params: &self.config, head: &head, world };
-        evaluate_forces(&env, &self.x, &self.v, &mut self.work.neighbours, &mut self.work.force);
+        let w = &mut self.work;
+        evaluate_forces(&env, &self.x, &self.v, &mut w.neighbours, &mut w.force, Some(&mut w.nearest_m));
         &self.work.force
     }
 
-    /// Advances the network by `dt_s` with the configured integrator, then refreshes the
-    /// monitors. Allocates nothing.
+    /// Advances the network by `dt_s` with the configured integrator (and, with
+    /// `obstacle_response = "barrier"`, the safety filter of [`crate::barrier`] on every
+    /// leader's velocity before its position update), then refreshes the monitors.
+    /// Allocates nothing.
     ///
     /// Errors (state untouched): a `dt_s` that is not positive or above the stability limit,
     /// a non-finite reference, or a state that was already non-finite. If this step makes the
@@ -234,11 +246,12 @@ impl LeaderNetwork {
         if let Some((leader, what)) = self.monitor.non_finite() {
             return Err(LeaderError::NonFiniteState { leader, what, steps: self.monitor.steps() });
         }
-        match self.config.integrator {
+        let filtered = match self.config.integrator {
             IntegratorKind::SemiImplicitEuler => self.semi_implicit_euler(reference, world, dt_s),
             IntegratorKind::Rk4 => self.rk4(reference, world, dt_s),
-        }
+        };
         self.monitor.count_step();
+        self.monitor.record_barrier(filtered);
         self.monitor.update(&self.ladder, &self.x, &self.v, Some(world), &self.config);
         if let Some((leader, what)) = self.monitor.non_finite() {
             return Err(LeaderError::NonFiniteState { leader, what, steps: self.monitor.steps() });
@@ -246,18 +259,35 @@ impl LeaderNetwork {
         Ok(())
     }
 
-    fn semi_implicit_euler(&mut self, reference: &ReferenceSample, world: &World, h: f64) {
+    /// `v ← v + h F/m`, the safety filter on v (with `"barrier"`), `x ← x + h v`. Returns the
+    /// number of leaders whose velocity the filter changed.
+    fn semi_implicit_euler(&mut self, reference: &ReferenceSample, world: &World, h: f64) -> usize {
         self.compute_forces(reference, world);
         let inv_m = 1.0 / self.config.mass_kg;
-        for ((x, v), f) in self.x.iter_mut().zip(self.v.iter_mut()).zip(&self.work.force) {
-            *v += h * inv_m * f;
-            *x += h * *v;
+        let barrier = self.config.obstacle_response == ObstacleResponse::Barrier;
+        let mut filtered = 0;
+        let w = &self.work;
+        for k in 0..self.x.len() {
+            self.v[k] += h * inv_m * w.force[k];
+            if barrier && let Some(safe) = filter_velocity(self.x[k], self.v[k], w.nearest_m[k], h, world, &self.config)
+            {
+                self.v[k] = safe;
+                filtered += 1;
+            }
+            self.x[k] += h * self.v[k];
         }
+        filtered
     }
 
     /// Classical RK4; within the step the reference is extrapolated to second order from the
     /// sample (`Γ + cΓ̇ + c²Γ̈/2`, `Γ̇ + cΓ̈`, Γ̈ and τ held).
-    fn rk4(&mut self, reference: &ReferenceSample, world: &World, h: f64) {
+    ///
+    /// With `"barrier"`, the safety filter runs at the start position x0 on the final
+    /// velocity v, and checks the step's mean velocity `(x − x0)/h`; for a leader where either
+    /// fails, `v ← filter(v)` and `x ← x0 + h v` (a first-order step, which the filter's proof
+    /// covers). Every other leader keeps RK4's x and v, so away from obstacles RK4's accuracy
+    /// is unchanged. Returns the number of leaders so filtered.
+    fn rk4(&mut self, reference: &ReferenceSample, world: &World, h: f64) -> usize {
         let inv_m = 1.0 / self.config.mass_kg;
         let w = &mut self.work;
         w.x0.copy_from_slice(&self.x);
@@ -270,7 +300,9 @@ impl LeaderNetwork {
         for (offset, weight, next) in STAGES {
             let head = head_reference(reference, offset * h);
             let env = ForceEnvironment { ladder: &self.ladder, params: &self.config, head: &head, world };
-            evaluate_forces(&env, &w.xs, &w.vs, &mut w.neighbours, &mut w.force);
+            // The first stage is at x0: its sensing is the filter's first test.
+            let nearest = (offset == 0.0).then_some(&mut w.nearest_m[..]);
+            evaluate_forces(&env, &w.xs, &w.vs, &mut w.neighbours, &mut w.force, nearest);
             for k in 0..w.xs.len() {
                 let a = inv_m * w.force[k];
                 w.sum_x[k] += weight * w.vs[k];
@@ -280,10 +312,23 @@ impl LeaderNetwork {
                 w.vs[k] = w.v0[k] + next * h * a;
             }
         }
+        let barrier = self.config.obstacle_response == ObstacleResponse::Barrier;
+        let mut filtered = 0;
         for k in 0..self.x.len() {
             self.x[k] = w.x0[k] + h / 6.0 * w.sum_x[k];
             self.v[k] = w.v0[k] + h / 6.0 * w.sum_v[k];
+            if barrier {
+                let (x0, nearest) = (w.x0[k], w.nearest_m[k]);
+                let safe_v = filter_velocity(x0, self.v[k], nearest, h, world, &self.config);
+                let mean_v = w.sum_x[k] / 6.0;
+                if safe_v.is_some() || !satisfies_barrier(x0, mean_v, nearest, h, world, &self.config) {
+                    self.v[k] = safe_v.unwrap_or(self.v[k]);
+                    self.x[k] = x0 + h * self.v[k];
+                    filtered += 1;
+                }
+            }
         }
+        filtered
     }
 }
 
@@ -322,12 +367,14 @@ struct ForceEnvironment<'a> {
 /// Every leader's force from its own local view: its neighbours' states are gathered from
 /// the graph's neighbour list, its sensing from its own position, the reference only for
 /// leaders 1 and 2.
+/// With `nearest_m`, also stores each leader's nearest sensed obstacle distance.
 fn evaluate_forces(
     env: &ForceEnvironment<'_>,
     x: &[Vec2],
     v: &[Vec2],
     neighbours: &mut Vec<NeighbourState>,
     out: &mut [Vec2],
+    mut nearest_m: Option<&mut [f64]>,
 ) {
     let ForceEnvironment { ladder, params, head, world } = *env;
     for k in 0..x.len() {
@@ -341,12 +388,16 @@ fn evaluate_forces(
             });
         }
         let head = (k < 2).then(|| HeadReference { partner: 1 - k, ..*head });
+        let sensed = sense_obstacles(x[k], world, params);
+        if let Some(nearest) = nearest_m.as_deref_mut() {
+            nearest[k] = sensed.min_distance_m;
+        }
         let view = LocalView {
             index: k,
             position: x[k],
             velocity: v[k],
             neighbours,
-            sensing_force: sense_obstacles(x[k], world, params).force,
+            sensing_force: sensed.force,
             head,
             params,
         };
