@@ -79,13 +79,87 @@ pub fn horizon_speed_mps(params: &LeadersConfig, dt_s: f64) -> f64 {
     (params.sensing_range_m - params.min_clearance_m) / dt_s
 }
 
-/// The safety filter of one leader at `position` with the step's velocity `velocity`
-/// (after its update, before the position update `x' = x + dt_s v`).
-///
-/// `nearest_m` is the distance to the nearest obstacle the leader's sensor reports at
-/// `position` (+∞ for none), as the force evaluation found it; a smaller value is safe (it
-/// only makes the filter look closer). Returns `Some(v')` when the filter changes the
-/// velocity, `None` when `velocity` already satisfies every condition. Allocates nothing.
+/// The safety filter of one step: the world, the parameters and the step length, with the
+/// constants its per-leader test needs. Build it once per step ([`Self::new`]) and call
+/// [`Self::apply`] for each leader.
+#[derive(Clone, Copy, Debug)]
+pub struct BarrierFilter<'a> {
+    world: &'a World,
+    params: &'a LeadersConfig,
+    horizon_speed_mps: f64,
+    horizon_speed_sq: f64,
+}
+
+impl<'a> BarrierFilter<'a> {
+    /// The filter for steps of `dt_s` in `world` (`dt_s > 0`, `barrier_rate · dt_s ≤ 1` for
+    /// the guarantee).
+    pub fn new(world: &'a World, params: &'a LeadersConfig, dt_s: f64) -> Self {
+        let horizon = horizon_speed_mps(params, dt_s);
+        Self { world, params, horizon_speed_mps: horizon, horizon_speed_sq: horizon * horizon }
+    }
+
+    /// The filtered velocity of one leader at `position` with the step's velocity `velocity`
+    /// (after its update, before the position update `x' = x + dt_s v`).
+    ///
+    /// `nearest_m` is the distance to the nearest obstacle the leader's sensor reports at
+    /// `position` (+∞ for none), as the force evaluation found it; a smaller value is safe (it
+    /// only makes the filter look closer). Returns `Some(v')` when the filter changes the
+    /// velocity, `None` when `velocity` already satisfies every condition. Away from
+    /// obstacles this is a few comparisons; allocates nothing.
+    #[inline]
+    pub fn apply(&self, position: Vec2, velocity: Vec2, nearest_m: f64) -> Option<Vec2> {
+        let speed_sq = velocity.norm_squared();
+        // No sensed obstacle within d_min + ‖v‖/α (α·gap ≥ ‖v‖), and the step within the
+        // horizon: nothing binds. +∞ passes; NaN does not.
+        let gap_rate = self.params.barrier_rate * (nearest_m - self.params.min_clearance_m);
+        if gap_rate >= 0.0 && gap_rate * gap_rate >= speed_sq && speed_sq <= self.horizon_speed_sq {
+            return None;
+        }
+        self.enforce(position, velocity, nearest_m)
+    }
+
+    /// The projections, the fallback and the horizon cap (the rare path of [`Self::apply`]).
+    #[inline(never)]
+    fn enforce(&self, position: Vec2, velocity: Vec2, nearest_m: f64) -> Option<Vec2> {
+        let params = self.params;
+        let speed = velocity.norm();
+        let mut v = velocity;
+        // No sensed obstacle within d_min + ‖v‖/α: no condition binds (NaN goes on).
+        let binding_radius = params.min_clearance_m + speed / params.barrier_rate;
+        if nearest_m.partial_cmp(&binding_radius).is_none_or(|o| o == std::cmp::Ordering::Less) {
+            let mut feasible = false;
+            for pass in 0..=PROJECTION_PASSES {
+                let project = pass < PROJECTION_PASSES;
+                let mut violated = false;
+                self.world.for_each_within(position, params.sensing_range_m, |c| {
+                    let b = barrier_bound_mps(&c, position, params);
+                    let vn = v.dot(&c.normal_outward);
+                    if vn < b {
+                        violated = true;
+                        if project {
+                            let aim = b + AIM_INSIDE * (v.norm() + b.abs());
+                            v += (aim - vn) * c.normal_outward;
+                        }
+                    }
+                });
+                if !violated {
+                    feasible = true;
+                    break;
+                }
+            }
+            if !feasible {
+                v = Vec2::zeros();
+            }
+        }
+        let s = v.norm();
+        if s > self.horizon_speed_mps {
+            v *= self.horizon_speed_mps / s;
+        }
+        (v != velocity).then_some(v)
+    }
+}
+
+/// [`BarrierFilter::apply`] for one leader (builds the filter; a step builds it once).
 pub fn filter_velocity(
     position: Vec2,
     velocity: Vec2,
@@ -94,56 +168,7 @@ pub fn filter_velocity(
     world: &World,
     params: &LeadersConfig,
 ) -> Option<Vec2> {
-    let speed = velocity.norm();
-    let horizon = horizon_speed_mps(params, dt_s);
-    // No sensed obstacle within d_min + ‖v‖/α: no condition binds (NaN goes on to the check).
-    let binding_radius = params.min_clearance_m + speed / params.barrier_rate;
-    if nearest_m >= binding_radius {
-        return (speed > horizon).then(|| horizon / speed * velocity);
-    }
-    let range = params.sensing_range_m;
-    let mut v = velocity;
-    let mut feasible = false;
-    for pass in 0..=PROJECTION_PASSES {
-        let project = pass < PROJECTION_PASSES;
-        let mut violated = false;
-        world.for_each_within(position, range, |c| {
-            let b = barrier_bound_mps(&c, position, params);
-            let vn = v.dot(&c.normal_outward);
-            if vn < b {
-                violated = true;
-                if project {
-                    let aim = b + AIM_INSIDE * (v.norm() + b.abs());
-                    v += (aim - vn) * c.normal_outward;
-                }
-            }
-        });
-        if !violated {
-            feasible = true;
-            break;
-        }
-    }
-    if !feasible {
-        v = Vec2::zeros();
-    }
-    let s = v.norm();
-    if s > horizon {
-        v *= horizon / s;
-    }
-    (v != velocity).then_some(v)
-}
-
-/// True when `velocity` satisfies every condition of the filter at `position` (the filter
-/// would leave it unchanged).
-pub fn satisfies_barrier(
-    position: Vec2,
-    velocity: Vec2,
-    nearest_m: f64,
-    dt_s: f64,
-    world: &World,
-    params: &LeadersConfig,
-) -> bool {
-    filter_velocity(position, velocity, nearest_m, dt_s, world, params).is_none()
+    BarrierFilter::new(world, params, dt_s).apply(position, velocity, nearest_m)
 }
 
 #[cfg(test)]
@@ -168,7 +193,7 @@ mod tests {
         assert!(out.x >= -1.0);
         // Moving away, or approaching slower than α (d − d_min): untouched.
         assert_eq!(filter_velocity(x, Vec2::new(-0.9, 7.0), w.distance(x), 1e-3, &w, &p), None);
-        assert!(satisfies_barrier(x, Vec2::new(3.0, 0.0), w.distance(x), 1e-3, &w, &p));
+        assert!(filter_velocity(x, Vec2::new(3.0, 0.0), w.distance(x), 1e-3, &w, &p).is_none());
     }
 
     #[test]

@@ -51,6 +51,7 @@ pub struct NetworkMonitor {
     /// Per leader: distance to the nearest sensed obstacle, at most R_s (a lower bound on the
     /// true distance; R_s when nothing is sensed).
     clearance_lower_bound_m: Vec<f64>,
+    max_rest_length_m: f64,
     springs_crossing: usize,
     spring_crossing_steps: u64,
     first_crossing: Option<(u64, usize)>,
@@ -81,6 +82,7 @@ impl NetworkMonitor {
             min_obstacle_distance_seen_m: f64::INFINITY,
             min_clearance_violation_steps: 0,
             clearance_lower_bound_m: vec![0.0; ladder.leader_count()],
+            max_rest_length_m: ladder.edges().iter().map(|e| e.spring.rest_length_m).fold(0.0, f64::max),
             springs_crossing: 0,
             spring_crossing_steps: 0,
             first_crossing: None,
@@ -123,18 +125,8 @@ impl NetworkMonitor {
         }
         self.max_abs_strain = 0.0;
         self.strain_violation_edges = 0;
-        self.springs_crossing = 0;
-        let mut first_crossing = None;
         for (i, e) in ladder.edges().iter().enumerate() {
             let len = (x[e.a] - x[e.b]).norm();
-            if let Some(world) = world
-                // A NaN length or clearance fails this test and goes on to the exact one.
-                && !(self.clearance_lower_bound_m[e.a] + self.clearance_lower_bound_m[e.b] > len)
-                && segment_touches_obstacle(world, x[e.a], x[e.b])
-            {
-                self.springs_crossing += 1;
-                first_crossing.get_or_insert(i);
-            }
             let s = len / e.spring.rest_length_m - 1.0;
             self.strain[i] = s;
             // NaN strains count as violations.
@@ -149,9 +141,9 @@ impl NetworkMonitor {
         if self.strain_violation_edges > 0 {
             self.strain_violation_steps += 1;
         }
-        if let Some(edge) = first_crossing {
-            self.spring_crossing_steps += 1;
-            self.first_crossing.get_or_insert((self.steps, edge));
+        self.springs_crossing = 0;
+        if let Some(world) = world {
+            self.update_crossings(ladder, x, world, p.sensing_range_m);
         }
         self.peak_abs_strain = self.peak_abs_strain.max(self.max_abs_strain);
         self.non_convex_meshes = 0;
@@ -171,6 +163,33 @@ impl NetworkMonitor {
             self.non_convex_steps += 1;
         }
         self.head_center = 0.5 * (x[0] + x[1]);
+    }
+
+    /// Springs touching an obstacle (see the module docs): none can if every leader is
+    /// farther than half the longest spring; otherwise each spring with `d_a + d_b ≤ ℓ` is
+    /// checked exactly. Uses the strains and clearances of this update.
+    fn update_crossings(&mut self, ladder: &Ladder, x: &[Vec2], world: &World, sensing_range_m: f64) {
+        // Lengths from strains carry a relative rounding of about 1e-16: widen by 1e-9.
+        const WIDEN: f64 = 1.0 + 1e-9;
+        let longest_m = self.max_rest_length_m * (1.0 + self.max_abs_strain) * WIDEN;
+        if 2.0 * self.min_obstacle_distance_m.min(sensing_range_m) > longest_m {
+            return;
+        }
+        let mut first = None;
+        let lower = &self.clearance_lower_bound_m;
+        for (i, (e, &s)) in ladder.edges().iter().zip(&self.strain).enumerate() {
+            let len_m = e.spring.rest_length_m * (1.0 + s) * WIDEN;
+            // A NaN length or clearance fails this test and goes on to the exact one.
+            let far_apart = (lower[e.a] + lower[e.b]).partial_cmp(&len_m) == Some(std::cmp::Ordering::Greater);
+            if !far_apart && segment_touches_obstacle(world, x[e.a], x[e.b]) {
+                self.springs_crossing += 1;
+                first.get_or_insert(i);
+            }
+        }
+        if let Some(edge) = first {
+            self.spring_crossing_steps += 1;
+            self.first_crossing.get_or_insert((self.steps, edge));
+        }
     }
 
     pub(crate) fn count_step(&mut self) {

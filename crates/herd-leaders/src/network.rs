@@ -1,6 +1,6 @@
 //! The leader network: state, integrators, monitors and the [`LeaderDomain`] seam.
 
-use crate::barrier::{filter_velocity, satisfies_barrier};
+use crate::barrier::BarrierFilter;
 use crate::config::{IntegratorKind, LeadersConfig, ObstacleResponse};
 use crate::error::LeaderError;
 use crate::forces::{HeadReference, LocalView, NeighbourState, leader_force, sense_obstacles};
@@ -264,12 +264,14 @@ impl LeaderNetwork {
     fn semi_implicit_euler(&mut self, reference: &ReferenceSample, world: &World, h: f64) -> usize {
         self.compute_forces(reference, world);
         let inv_m = 1.0 / self.config.mass_kg;
-        let barrier = self.config.obstacle_response == ObstacleResponse::Barrier;
+        let barrier = (self.config.obstacle_response == ObstacleResponse::Barrier)
+            .then(|| BarrierFilter::new(world, &self.config, h));
         let mut filtered = 0;
         let w = &self.work;
         for k in 0..self.x.len() {
             self.v[k] += h * inv_m * w.force[k];
-            if barrier && let Some(safe) = filter_velocity(self.x[k], self.v[k], w.nearest_m[k], h, world, &self.config)
+            if let Some(filter) = &barrier
+                && let Some(safe) = filter.apply(self.x[k], self.v[k], w.nearest_m[k])
             {
                 self.v[k] = safe;
                 filtered += 1;
@@ -312,16 +314,17 @@ impl LeaderNetwork {
                 w.vs[k] = w.v0[k] + next * h * a;
             }
         }
-        let barrier = self.config.obstacle_response == ObstacleResponse::Barrier;
+        let barrier = (self.config.obstacle_response == ObstacleResponse::Barrier)
+            .then(|| BarrierFilter::new(world, &self.config, h));
         let mut filtered = 0;
         for k in 0..self.x.len() {
             self.x[k] = w.x0[k] + h / 6.0 * w.sum_x[k];
             self.v[k] = w.v0[k] + h / 6.0 * w.sum_v[k];
-            if barrier {
+            if let Some(filter) = &barrier {
                 let (x0, nearest) = (w.x0[k], w.nearest_m[k]);
-                let safe_v = filter_velocity(x0, self.v[k], nearest, h, world, &self.config);
+                let safe_v = filter.apply(x0, self.v[k], nearest);
                 let mean_v = w.sum_x[k] / 6.0;
-                if safe_v.is_some() || !satisfies_barrier(x0, mean_v, nearest, h, world, &self.config) {
+                if safe_v.is_some() || filter.apply(x0, mean_v, nearest).is_some() {
                     self.v[k] = safe_v.unwrap_or(self.v[k]);
                     self.x[k] = x0 + h * self.v[k];
                     filtered += 1;

@@ -1,6 +1,6 @@
 //! The `[leaders]` table: parsing, defaults, unknown keys, validation naming the key.
 
-use herd_leaders::{DamperKind, IntegratorKind, LeaderError, LeaderNetwork, LeadersConfig};
+use herd_leaders::{DamperKind, IntegratorKind, LeaderError, LeaderNetwork, LeadersConfig, ObstacleResponse};
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -19,12 +19,16 @@ fn config_parses_every_key_and_defaults_missing_ones() {
         damper = "axial"
         integrator = "rk4"
         init_perturbation_m = 0.05
+        obstacle_response = "capped"
+        min_clearance_m = 0.1
+        barrier_rate = 5.0
         "#,
     )
     .unwrap();
     let c = s.leaders;
     assert_eq!((c.count, c.spacing_m, c.damper, c.integrator), (12, 1.5, DamperKind::Axial, IntegratorKind::Rk4));
     assert_eq!(c.init_perturbation_m, 0.05);
+    assert_eq!((c.obstacle_response, c.min_clearance_m, c.barrier_rate), (ObstacleResponse::Capped, 0.1, 5.0));
     assert_eq!(c.stiffness, 200.0);
     c.validate().unwrap();
     // A missing table is the default; the default round-trips through TOML.
@@ -48,10 +52,14 @@ fn config_parses_every_key_and_defaults_missing_ones() {
         "max_sensing_force",
         "integrator",
         "init_perturbation_m",
+        "obstacle_response",
+        "min_clearance_m",
+        "barrier_rate",
     ] {
         assert!(text.contains(&format!("{key} = ")), "{key} missing from {text}");
     }
     assert!(text.contains("damper = \"isotropic\"") && text.contains("integrator = \"semi-implicit-euler\""), "{text}");
+    assert!(text.contains("obstacle_response = \"barrier\""), "{text}");
     let back: LeadersConfig = toml::from_str(&text).unwrap();
     assert_eq!(back, LeadersConfig::default());
 }
@@ -64,6 +72,8 @@ fn config_unknown_key_and_bad_enum_are_errors() {
     assert!(err.to_string().contains("viscous"), "{err}");
     let err = toml::from_str::<Scenario>("[leaders]\nintegrator = \"euler\"\n").err().unwrap();
     assert!(err.to_string().contains("euler"), "{err}");
+    let err = toml::from_str::<Scenario>("[leaders]\nobstacle_response = \"wall\"\n").err().unwrap();
+    assert!(err.to_string().contains("wall"), "{err}");
 }
 
 #[test]
