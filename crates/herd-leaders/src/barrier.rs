@@ -1,4 +1,4 @@
-//! The safety filter (`obstacle_response = "barrier"`, MATH.md §2.8): a discrete
+//! The safety filter (`obstacle_response = "barrier"`, MATH.md §2.6a): a discrete
 //! control-barrier condition on each leader's velocity that no force can overcome.
 //!
 //! The paper's sensing force (§2.6) saturates at `max_sensing_force`, while the head's

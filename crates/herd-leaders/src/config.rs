@@ -54,7 +54,7 @@ pub enum IntegratorKind {
     Rk4,
 }
 
-/// How the leaders respond to obstacles (MATH.md §2.6, §2.8).
+/// How the leaders respond to obstacles (MATH.md §2.6, §2.6a).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ObstacleResponse {
@@ -257,7 +257,7 @@ impl LeadersConfig {
     }
 
     /// Fails unless the safety filter's discrete condition holds for `dt_s`:
-    /// `barrier_rate · dt_s ≤ 1` (MATH.md §2.8; above it a leader could overshoot d_min
+    /// `barrier_rate · dt_s ≤ 1` (MATH.md §2.6a; above it a leader could overshoot d_min
     /// in one step). Always `Ok` with `obstacle_response = "capped"`. The error names
     /// `barrier_rate` (relative to `[leaders]`) and says which `dt_s` would do.
     pub fn check_barrier_time_step(&self, dt_s: f64) -> Result<(), InvalidKey> {

@@ -159,6 +159,11 @@ pub fn tracking_force(x_k: Vec2, v_k: Vec2, x_partner: Vec2, head: &HeadReferenc
 ///   45°), so it bends the first mesh no more than the paper's couple does: the full
 ///   `k4 ℓ² sin ψ` would (peak strains above e* when started 90° off).
 ///
+/// The code applies the paper's couple while ψ < 30° and this one from ψ = 60° on, blended by
+/// a smoothstep in cos ψ between: the turning couple alone, though equal to the paper's to
+/// third order in ψ, changed the bundled paper run enough to stall TVD-C's convergence
+/// (E_c 0.126 instead of 0.0003 at the goal), so near alignment the paper's dynamics are kept.
+///
 /// Zero when τ is zero or not finite, or when the two leaders coincide.
 #[inline]
 pub fn orienting_couple(x1: Vec2, x2: Vec2, tangent: Vec2, orienting_gain: f64) -> Vec2 {
@@ -170,9 +175,23 @@ pub fn orienting_couple(x1: Vec2, x2: Vec2, tangent: Vec2, orienting_gain: f64) 
     }
     let tau = tangent / n;
     let forward = Vec2::new(-rung.y, rung.x) / len;
-    let half_cos = 0.5 * (1.0 + forward.dot(&tau));
-    -orienting_gain * rung.dot(&tau) * half_cos * half_cos * forward
+    let cos_psi = forward.dot(&tau);
+    let paper = -orienting_gain * rung.dot(&tau) * tau;
+    // The paper's couple while the misalignment ψ is below 30°, the turning one from 60° on,
+    // a smoothstep between (in cos ψ): bundled runs, which stay well aligned, keep the paper's
+    // dynamics (the coverage laws were tuned on them), a body started far off turns.
+    let w = ((COS_30_DEG - cos_psi) / (COS_30_DEG - 0.5)).clamp(0.0, 1.0);
+    if w == 0.0 {
+        return paper;
+    }
+    let w = w * w * (3.0 - 2.0 * w);
+    let half_cos = 0.5 * (1.0 + cos_psi);
+    let turning = -orienting_gain * rung.dot(&tau) * half_cos * half_cos * forward;
+    (1.0 - w) * paper + w * turning
 }
+
+/// cos 30°.
+const COS_30_DEG: f64 = 0.866_025_403_784_438_6;
 
 /// Internal force on leader k: `Σ_{l ∈ N_k} (s_kl + d_kl)`.
 #[inline]
@@ -246,8 +265,11 @@ mod tests {
         assert_eq!(orienting_couple(x1, x2, 3.0 * tau, 50.0), Vec2::zeros());
         assert_eq!(orienting_couple(x1, x2, Vec2::zeros(), 50.0), Vec2::zeros());
         assert_eq!(orienting_couple(x1, x1, tau, 50.0), Vec2::zeros());
-        // Perpendicular to the rung, for any misalignment.
+        // Below 30° of misalignment: the paper's couple exactly.
         let x1 = Vec2::new(0.3, -0.5);
+        assert_eq!(orienting_couple(x1, x2, tau, 50.0), paper(x1, x2));
+        // From 60° on: perpendicular to the rung.
+        let x1 = Vec2::new(2.0, -0.5);
         let rung = x1 - x2;
         let f = orienting_couple(x1, x2, tau, 50.0);
         assert!(f.dot(&rung).abs() < 1e-12);
@@ -269,9 +291,11 @@ mod tests {
         };
         let ours = |x1: Vec2, x2: Vec2| orienting_couple(x1, x2, tau, 50.0);
         for psi in [1e-3, 1e-2, 0.1] {
-            let (a, b) = (torque(psi, &ours), torque(psi, &paper));
-            assert!((a - 50.0 * psi.sin() * (0.5 * psi).cos().powi(4)).abs() < 1e-12);
-            assert!((a - b).abs() < 50.0 * psi.powi(5), "ψ = {psi}: {a} vs {b}");
+            assert_eq!(torque(psi, &ours), torque(psi, &paper), "ψ = {psi}: the paper's couple near alignment");
+        }
+        for deg in [60.0f64, 75.0, 90.0, 120.0] {
+            let psi = deg.to_radians();
+            assert!((torque(psi, &ours) - 50.0 * psi.sin() * (0.5 * psi).cos().powi(4)).abs() < 1e-12, "{deg}°");
         }
         for i in 1..180 {
             let psi = (i as f64).to_radians();

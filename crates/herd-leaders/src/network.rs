@@ -162,7 +162,7 @@ impl LeaderNetwork {
 
     /// Fails unless `0 < dt_s ≤` [`Self::stability_limit_s`] and, with
     /// `obstacle_response = "barrier"`, `barrier_rate · dt_s ≤ 1` (the safety filter's
-    /// discrete condition, MATH.md §2.8): that one is a [`LeaderError::Config`] naming
+    /// discrete condition, MATH.md §2.6a): that one is a [`LeaderError::Config`] naming
     /// `barrier_rate`, whose message names `sim.dt_s` too.
     pub fn check_time_step(&self, dt_s: f64) -> Result<(), LeaderError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {

@@ -1,4 +1,4 @@
-//! The safety filter (MATH.md §2.8, `src/barrier.rs`): after the filter and the position
+//! The safety filter (MATH.md §2.6a, `src/barrier.rs`): after the filter and the position
 //! update no leader is closer than d_min to any convex obstacle if it was not before, whatever
 //! its velocity; a leader that starts closer (or inside) is pushed out, never further in; a
 //! narrow gate that drives leaders into obstacles with `"capped"` is passed at ≥ d_min with

@@ -89,12 +89,11 @@ fn leader_force_uses_the_partner_only_through_the_neighbour_list() {
     };
     let with = view(&[partner]);
     // Expected by hand: spring (rest, 0), damper 0, tracking m k_v (Γ̇ + k2(Γ − c_x)) +
-    // (M/2) k3 Γ̇ with c_x = (0.1, 0), orienting −k4 ((x1 − x2)·τ) ((1 + ĥ·τ)/2)² ĥ with
-    // x1 − x2 = (−0.2, −1) and ĥ = (1, −0.2)/‖·‖, the rung's forward normal.
+    // (M/2) k3 Γ̇ with c_x = (0.1, 0), orienting −k4 ((x1 − x2)·τ) τ with x1 − x2 = (−0.2, −1):
+    // the paper's couple, as the misalignment (11°) is below 30° (MATH §2.5).
     let spring = herd_leaders::forces::spring_force(v(0.0, -0.5), partner.position, 1.0, p.stiffness);
     let tracking = 5.0 * (v(1.0, 0.0) + (v(0.0, 0.0) - v(0.1, 0.0))) + 5.0 * 0.5 * v(1.0, 0.0);
-    let forward = v(1.0, -0.2) / 1.04f64.sqrt();
-    let orienting = 10.0 * (0.5 * (1.0 + forward.x)).powi(2) * forward;
+    let orienting = 10.0 * v(1.0, 0.0);
     assert!((with - (spring + tracking + orienting)).norm() < 1e-12, "{with}");
     // Without the partner among the neighbours the head terms are left out.
     let lone = view(&[]);
