@@ -66,7 +66,11 @@ fn paper_reaches_the_goal_within_the_lemma_bound_and_writes_every_output() {
     let (h, followers) = csv(&dir.path().join("followers.csv"));
     assert_eq!(h, "t,id,x,y,vx,vy,mesh,u,v");
     let (h, metrics) = csv(&dir.path().join("metrics.csv"));
-    assert_eq!(h, "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside");
+    assert_eq!(
+        h,
+        "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside,reference_lag,\
+         min_follower_clearance,max_penetration"
+    );
     assert_eq!(leaders.len(), 10 * metrics.len());
     assert_eq!(followers.len(), 20 * metrics.len());
     for (j, row) in metrics.iter().enumerate() {

@@ -133,7 +133,10 @@ fn batch_member_alone_gives_the_same_bytes_and_the_batch_files_are_deterministic
     assert_eq!(loaded.config, member.scenario.config);
     run_scenario(&loaded, &alone, herd_sim::RunMode::Full, &mut ()).unwrap();
     let names = common::output_names(&member_dir);
-    assert_eq!(names, ["followers.csv", "leaders.csv", "metrics.csv", "path.csv", "scenario.toml", "summary.json"]);
+    assert_eq!(
+        names,
+        ["followers.csv", "leaders.csv", "metrics.csv", "path.csv", "reference.csv", "scenario.toml", "summary.json"]
+    );
     for name in &names {
         let (a, b) = (read(&member_dir.join(name)), read(&alone.join(name)));
         let strip = |t: &str| common::without_wall_time(name, t.as_bytes());
