@@ -13,12 +13,12 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use herd_core::domain::ladder_rest_positions;
 use herd_core::rng::{Stream, seeded_stream};
-use herd_core::{DomainView, Mesh, Vec2, ladder_meshes};
+use herd_core::{Aabb2, DomainView, Mesh, Obstacle, ObstacleShape, Vec2, World, ladder_meshes};
 use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig};
 use rand::Rng;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const OMEGA_RAD_S: f64 = 0.1;
 const DT_S: f64 = 0.005;
@@ -134,10 +134,12 @@ fn bench(c: &mut Criterion) {
             }
             let mut setup = Setup::new(n);
             let mut cov = coverage(n, law, gaussian, &setup);
+            let open =
+                World::new(Aabb2::new(Vec2::new(-1e6, -1e6), Vec2::new(1e6, 1e6)), Vec::new()).expect("valid world");
             group.bench_function(BenchmarkId::new(name, n), |b| {
                 b.iter(|| {
                     let e_c = cov.update(&setup.view()).map(|r| r.metrics.e_c);
-                    cov.advance(DT_S).expect("finite step");
+                    cov.advance(DT_S, &open).expect("finite step");
                     setup.turn(DT_S);
                     black_box(e_c)
                 })
@@ -149,5 +151,104 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// A crowd-20k-like body: 30 leaders at rest (14 meshes, 14 m × 1 m), followers at
+/// 1 430 per m² for N = 20 000, `tvd-d1`, the default speed limit and filter keys, and three
+/// posts (two circles, a rotated rectangle): `squeeze` has them overlap the body's sides by
+/// 0.25 m (the leaders squeezing past: a third of the followers within 0.35 m of a post,
+/// ~0.5 % held at one), `beside` 0.3 m off its sides (sensed, never filtered), `open` none.
+struct Crowd {
+    domain: Setup,
+    worlds: [(&'static str, World); 3],
+}
+
+impl Crowd {
+    const LEADERS: usize = 30;
+    const DT_S: f64 = 0.001;
+    const STEPS_PER_UPDATE: usize = 5;
+
+    fn new() -> Self {
+        let positions = ladder_rest_positions(Self::LEADERS, Vec2::zeros(), 0.0, 1.0);
+        let domain = Setup {
+            velocities: vec![Vec2::zeros(); Self::LEADERS],
+            positions,
+            meshes: ladder_meshes(Self::LEADERS),
+            spacing: 1.0,
+            centre: Vec2::zeros(),
+        };
+        // `gap`: how far each post is from the body's side (negative: overlap), metres.
+        let world = |gap: Option<f64>| {
+            let circle = |c: [f64; 2], r: f64| ObstacleShape::Circle { center: Vec2::new(c[0], c[1]), radius: r };
+            let shapes = gap.map_or_else(Vec::new, |gap| {
+                vec![
+                    circle([-3.0, 0.5 + 1.0 + gap], 1.0),
+                    circle([-8.0, -0.5 - 1.2 - gap], 1.2),
+                    // Its lowest corner is 0.97 m below its centre.
+                    ObstacleShape::Rectangle {
+                        center: Vec2::new(-12.0, 0.5 + 0.97 + gap),
+                        half_extents: Vec2::new(1.5, 0.6),
+                        rotation_rad: -15f64.to_radians(),
+                    },
+                ]
+            });
+            let obstacles = shapes.into_iter().map(|s| Obstacle::new(s).expect("valid obstacle")).collect();
+            World::new(Aabb2::new(Vec2::new(-18.0, -9.0), Vec2::new(42.0, 9.0)), obstacles).expect("valid world")
+        };
+        let worlds = [("squeeze", world(Some(-0.25))), ("beside", world(Some(0.3))), ("open", world(None))];
+        Self { domain, worlds }
+    }
+
+    fn coverage(&self, n: usize) -> Coverage {
+        let cfg = FollowersConfig { count: n, ..FollowersConfig::default() };
+        Coverage::new(&cfg, &self.domain.view(), &mut seeded_stream(0, Stream::FollowerInit))
+            .expect("valid bench setup")
+    }
+}
+
+/// One coverage period of a run (`update`, then 5 advances of 1 ms) and the advances alone,
+/// on the [`Crowd`] body in each of its worlds.
+fn crowd(c: &mut Criterion) {
+    let sizes: Vec<usize> = match std::env::var("HERD_CROWD_SIZES") {
+        Ok(s) => s.split(',').filter_map(|x| x.trim().parse().ok()).collect(),
+        Err(_) => vec![2_000, 20_000],
+    };
+    let crowd = Crowd::new();
+    for &n in &sizes {
+        let mut group = c.benchmark_group(format!("crowd{n}"));
+        configure(&mut group, n);
+        for (name, world) in &crowd.worlds {
+            let mut cov = crowd.coverage(n);
+            group.bench_function(BenchmarkId::new(format!("period_{name}"), n), |b| {
+                b.iter(|| {
+                    let e_c = cov.update(&crowd.domain.view()).map(|r| r.metrics.e_c);
+                    for _ in 0..Crowd::STEPS_PER_UPDATE {
+                        advance(&mut cov, Crowd::DT_S, world);
+                    }
+                    black_box(e_c)
+                })
+            });
+            let mut cov = crowd.coverage(n);
+            group.bench_function(BenchmarkId::new(format!("advance_{name}"), n), |b| {
+                b.iter_custom(|iters| {
+                    let mut spent = Duration::ZERO;
+                    for k in 0..iters {
+                        if k.is_multiple_of(Crowd::STEPS_PER_UPDATE as u64) {
+                            cov.update(&crowd.domain.view()).expect("update");
+                        }
+                        let started = Instant::now();
+                        advance(&mut cov, Crowd::DT_S, world);
+                        spent += started.elapsed();
+                    }
+                    spent
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
+fn advance(cov: &mut Coverage, dt_s: f64, world: &World) {
+    cov.advance(dt_s, world).expect("finite step");
+}
+
+criterion_group!(benches, bench, crowd);
 criterion_main!(benches);

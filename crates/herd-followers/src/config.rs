@@ -5,7 +5,7 @@
 //! (e.g. `density.components[1].sigma`).
 
 use herd_core::InvalidKey;
-use herd_core::error::{require_finite, require_positive};
+use herd_core::error::{Short, require_finite, require_length, require_non_negative, require_positive};
 use serde::{Deserialize, Serialize};
 
 use crate::laws::{LawRegistry, check_law_name};
@@ -83,7 +83,7 @@ pub struct DensityConfig {
 /// `Default` (also exactly what an empty table parses to):
 /// `count = 20`, `init = "random-in-domain"`, `law = "tvd-d1"`, `gain = 2.0`,
 /// `transform = "perspective"`, `max_speed_mps = 3.0`, `update_period_s = 0.005`,
-/// uniform density.
+/// uniform density, `sensing_range_m = 1.0`, `min_clearance_m = 0.05`, `barrier_rate = 20.0`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FollowersConfig {
@@ -118,6 +118,41 @@ pub struct FollowersConfig {
     /// Virtual-domain density.
     #[serde(default)]
     pub density: DensityConfig,
+    /// Each follower senses the obstacles closer than this, metres (> 0); default 1.0. Its
+    /// safety filter ([`crate::safety`]) sees only those.
+    #[serde(default = "FollowersConfig::default_sensing_range")]
+    pub sensing_range_m: f64,
+    /// The clearance d_min the safety filter keeps from every obstacle, metres
+    /// (0 ≤ d_min < `sensing_range_m`); default 0.05.
+    #[serde(default = "FollowersConfig::default_min_clearance")]
+    pub min_clearance_m: f64,
+    /// The barrier rate α, 1/s (> 0); default 20: a follower at distance d approaches an
+    /// obstacle at most at α (d − d_min). Needs α · dt ≤ 1 for every step dt
+    /// ([`check_time_step`]).
+    #[serde(default = "FollowersConfig::default_barrier_rate")]
+    pub barrier_rate: f64,
+}
+
+/// Checks that the safety filter's guarantee holds for steps of `dt_s`: `barrier_rate · dt_s
+/// ≤ 1` (MATH.md, followers' safety filter). [`crate::Coverage::advance`] refuses longer
+/// steps; an integration crate calls this once at start-up with its time step. The key is
+/// relative to `[followers]`.
+pub fn check_time_step(cfg: &FollowersConfig, dt_s: f64) -> Result<(), InvalidKey> {
+    let product = cfg.barrier_rate * dt_s;
+    if product <= 1.0 {
+        return Ok(());
+    }
+    Err(InvalidKey::new(
+        "barrier_rate",
+        format!(
+            "barrier_rate · dt = {} 1/s · {} s = {} must be <= 1 for the followers' safety filter; \
+             lower barrier_rate to at most {} or shorten the time step",
+            Short(cfg.barrier_rate),
+            Short(dt_s),
+            Short(product),
+            Short(1.0 / dt_s)
+        ),
+    ))
 }
 
 impl FollowersConfig {
@@ -132,6 +167,12 @@ impl FollowersConfig {
 
     /// Default coverage law.
     pub const DEFAULT_LAW: &'static str = "tvd-d1";
+    /// Default sensing range of a follower, m.
+    pub const DEFAULT_SENSING_RANGE_M: f64 = 1.0;
+    /// Default clearance kept by the safety filter, m.
+    pub const DEFAULT_MIN_CLEARANCE_M: f64 = 0.05;
+    /// Default barrier rate α, 1/s.
+    pub const DEFAULT_BARRIER_RATE: f64 = 20.0;
 
     fn default_count() -> usize {
         Self::DEFAULT_COUNT
@@ -148,6 +189,15 @@ impl FollowersConfig {
 
     fn default_update_period() -> f64 {
         Self::DEFAULT_UPDATE_PERIOD_S
+    }
+    fn default_sensing_range() -> f64 {
+        Self::DEFAULT_SENSING_RANGE_M
+    }
+    fn default_min_clearance() -> f64 {
+        Self::DEFAULT_MIN_CLEARANCE_M
+    }
+    fn default_barrier_rate() -> f64 {
+        Self::DEFAULT_BARRIER_RATE
     }
 
     /// Checks every value, and that `law` names a built-in law; key paths are relative to
@@ -200,10 +250,24 @@ impl FollowersConfig {
         if self.max_speed_mps.is_nan() || self.max_speed_mps <= 0.0 {
             return Err(InvalidKey::new(
                 "max_speed_mps",
-                format!("must be > 0 (or inf for no limit), got {}", herd_core::error::Short(self.max_speed_mps)),
+                format!("must be > 0 (or inf for no limit), got {}", Short(self.max_speed_mps)),
             ));
         }
         require_positive("update_period_s", self.update_period_s)?;
+        require_length("sensing_range_m", self.sensing_range_m)?;
+        require_non_negative("min_clearance_m", self.min_clearance_m)?;
+        if self.min_clearance_m >= self.sensing_range_m {
+            return Err(InvalidKey::new(
+                "min_clearance_m",
+                format!(
+                    "must be below sensing_range_m = {} m (a follower must sense an obstacle before it is that close), \
+                     got {} m",
+                    Short(self.sensing_range_m),
+                    Short(self.min_clearance_m)
+                ),
+            ));
+        }
+        require_positive("barrier_rate", self.barrier_rate)?;
         match self.density.kind {
             DensityKind::Uniform => {
                 if !self.density.components.is_empty() {
@@ -248,6 +312,9 @@ impl Default for FollowersConfig {
             max_speed_mps: Self::DEFAULT_MAX_SPEED_MPS,
             update_period_s: Self::DEFAULT_UPDATE_PERIOD_S,
             density: DensityConfig::default(),
+            sensing_range_m: Self::DEFAULT_SENSING_RANGE_M,
+            min_clearance_m: Self::DEFAULT_MIN_CLEARANCE_M,
+            barrier_rate: Self::DEFAULT_BARRIER_RATE,
         }
     }
 }
@@ -262,6 +329,7 @@ mod tests {
         assert_eq!(cfg, FollowersConfig::default());
         assert!(cfg.validate().is_ok());
         assert_eq!(cfg.max_speed_mps, 3.0);
+        assert_eq!((cfg.sensing_range_m, cfg.min_clearance_m, cfg.barrier_rate), (1.0, 0.05, 20.0));
         let unlimited: FollowersConfig = toml::from_str("max_speed_mps = inf").unwrap();
         assert!(unlimited.validate().is_ok() && unlimited.max_speed_mps.is_infinite());
         let text = toml::to_string(&unlimited).unwrap();
@@ -279,6 +347,9 @@ mod tests {
             transform = "bilinear"
             max_speed_mps = 2.0
             update_period_s = 0.01
+            sensing_range_m = 0.8
+            min_clearance_m = 0.1
+            barrier_rate = 5.0
             [density]
             kind = "gaussian-mixture"
             components = [{ mean = [1.0, 0.5], sigma = 0.3, weight = 2.0 }, { mean = [3.0, 0.5], sigma = 0.4 }]
@@ -288,8 +359,24 @@ mod tests {
         assert_eq!(cfg.law, "tvd-c");
         assert_eq!(cfg.transform, TransformKind::Bilinear);
         assert_eq!(cfg.density.components[1].weight, 1.0);
+        assert_eq!((cfg.sensing_range_m, cfg.min_clearance_m, cfg.barrier_rate), (0.8, 0.1, 5.0));
         let back: FollowersConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
         assert_eq!(back, cfg);
+    }
+
+    #[test]
+    fn the_time_step_must_keep_barrier_rate_times_dt_at_most_one() {
+        let cfg = FollowersConfig::default();
+        assert!(check_time_step(&cfg, 0.001).is_ok());
+        assert!(check_time_step(&cfg, 0.05).is_ok());
+        let e = check_time_step(&cfg, 0.051).unwrap_err();
+        assert_eq!(e.key, "barrier_rate");
+        assert_eq!(
+            e.message,
+            "barrier_rate · dt = 20 1/s · 0.051 s = 1.02 must be <= 1 for the followers' safety filter; lower \
+             barrier_rate to at most 19.6078 or shorten the time step"
+        );
+        assert!(check_time_step(&cfg, f64::NAN).is_err());
     }
 
     #[test]
@@ -351,6 +438,25 @@ mod tests {
         cfg.update_period_s = -1.0;
         assert_eq!(cfg.validate().unwrap_err().key, "update_period_s");
         cfg.update_period_s = 0.005;
+        for (sensing, clearance, rate, key, text) in [
+            (0.0, 0.0, 20.0, "sensing_range_m", "must be > 0, got 0"),
+            (f64::INFINITY, 0.0, 20.0, "sensing_range_m", "must be a finite number"),
+            (1.0, -0.1, 20.0, "min_clearance_m", "must be >= 0, got -0.1"),
+            (1.0, 1.0, 20.0, "min_clearance_m", "must be below sensing_range_m = 1 m"),
+            (1.0, 0.05, 0.0, "barrier_rate", "must be > 0, got 0"),
+            (1.0, 0.05, f64::NAN, "barrier_rate", "must be a finite number"),
+        ] {
+            let bad = FollowersConfig {
+                sensing_range_m: sensing,
+                min_clearance_m: clearance,
+                barrier_rate: rate,
+                ..cfg.clone()
+            };
+            let e = bad.validate().unwrap_err();
+            assert_eq!(e.key, key);
+            assert!(e.message.contains(text), "{e}");
+        }
+        assert!(FollowersConfig { min_clearance_m: 0.0, ..cfg.clone() }.validate().is_ok());
         cfg.density.components.push(GaussianComponentConfig { mean: [0.0, 0.0], sigma: 1.0, weight: 1.0 });
         assert_eq!(cfg.validate().unwrap_err().key, "density.components");
     }

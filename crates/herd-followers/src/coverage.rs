@@ -8,8 +8,9 @@ use crate::laws::{CoverageLaw, LawOutcome, LawRegistry, built_in, check_law_name
 use crate::location::DomainMaps;
 use crate::model::{FollowerModel, SingleIntegrator};
 use crate::parallel::min_split;
+use crate::safety::{AdvanceReport, Barrier, SafetyFilter};
 use crate::voronoi::VoronoiCells;
-use herd_core::{LeaderDomain, Vec2};
+use herd_core::{LeaderDomain, Vec2, World};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -60,7 +61,8 @@ pub struct StepReport {
 ///
 /// Per coverage period: [`Coverage::update`] at the current leader state computes the desired
 /// world velocities with its [`CoverageLaw`] and hands them to its [`FollowerModel`], which
-/// holds the commands; [`Coverage::advance`] moves the followers with them (the built-in
+/// holds the commands; [`Coverage::advance`] filters them against the obstacles each follower
+/// senses ([`crate::safety`]) and moves the followers with the result (the built-in
 /// [`SingleIntegrator`]: explicit Euler) for any number of smaller steps.
 /// [`Coverage::locate_all`] and [`Coverage::evaluate`] are for recording and change neither
 /// commands nor the mesh-hysteresis state.
@@ -72,7 +74,12 @@ pub struct Coverage {
     density: Density,
     maps: DomainMaps,
     positions: Vec<Vec2>,
+    /// The held commands (the law's, through the model's `command`, or `set_commands`).
     velocities: Vec<Vec2>,
+    /// The velocities of the last advance: the held commands after the safety filter and the
+    /// model's `advance`.
+    applied: Vec<Vec2>,
+    safety: SafetyFilter,
     /// The law's world velocities before the model's `command` (reused buffer).
     desired: Vec<Vec2>,
     mesh_state: Vec<MaybeMesh>,
@@ -206,8 +213,10 @@ impl Coverage {
             gain: cfg.gain,
             density: Density::from_config(&cfg.density),
             maps,
+            safety: SafetyFilter::new(Barrier::from_config(cfg), n),
             positions,
             velocities: vec![Vec2::zeros(); n],
+            applied: vec![Vec2::zeros(); n],
             desired: vec![Vec2::zeros(); n],
             mesh_state: vec![MaybeMesh::NONE; n],
             scratch_state: vec![MaybeMesh::NONE; n],
@@ -249,6 +258,7 @@ impl Coverage {
             return Err(FollowerError::NonFiniteCommand { index, vx: v.x, vy: v.y });
         }
         self.model.command(&self.positions, velocities_world, &mut self.velocities);
+        self.safety.commands_changed(&self.velocities);
         Ok(())
     }
 
@@ -272,9 +282,37 @@ impl Coverage {
         &self.positions
     }
 
-    /// The held velocity commands, world frame (zero before the first update).
+    /// The held velocity commands, world frame (zero before the first update): the law's (or
+    /// [`Coverage::set_commands`]'), through the motion model's `command`, before the safety
+    /// filter. [`Coverage::advance`] does not change them.
     pub fn velocities_world(&self) -> &[Vec2] {
         &self.velocities
+    }
+
+    /// The velocities the followers moved with in the last [`Coverage::advance`], world frame
+    /// (zero before the first): the held commands after the safety filter (and whatever the
+    /// motion model's `advance` made of them). Equal to [`Coverage::velocities_world`] for
+    /// every follower the filter left alone.
+    pub fn applied_velocities_world(&self) -> &[Vec2] {
+        &self.applied
+    }
+
+    /// The report of the last [`Coverage::advance`] (filtered, stopped and checked followers).
+    pub fn last_advance(&self) -> &AdvanceReport {
+        self.safety.report()
+    }
+
+    /// The smallest distance from a follower to an obstacle of the world of the last
+    /// [`Coverage::advance`], metres (0 inside one; +∞ without obstacles or before the first
+    /// advance), exact. Costs one pass over the followers plus exact distances for the few
+    /// whose filter bound does not rule them out: meant for recording, not for every step.
+    pub fn min_obstacle_distance_m(&self) -> f64 {
+        self.safety.min_distance_m(&self.positions)
+    }
+
+    /// The safety filter's parameters (from `[followers]`).
+    pub fn barrier(&self) -> &Barrier {
+        self.safety.barrier()
     }
 
     /// The maps of the last update / evaluation.
@@ -332,18 +370,32 @@ impl Coverage {
             .with_min_len(min_split(self.positions.len(), PAR_LEN))
             .for_each(map_back);
         let saturated = self.model.command(&self.positions, &self.desired, &mut self.velocities);
+        self.safety.commands_changed(&self.velocities);
         self.report = StepReport { metrics: self.metrics(outside), law, saturated };
         Ok(&self.report)
     }
 
-    /// Moves the followers by `dt_s` with the held commands, through the motion model (the
-    /// single integrator: explicit Euler `p += dt ṗ`).
-    pub fn advance(&mut self, dt_s: f64) -> Result<(), FollowerError> {
+    /// Moves the followers by `dt_s` with the held commands filtered against the obstacles of
+    /// `world` that each follower senses ([`crate::safety`]: no follower gets closer than
+    /// `min_clearance_m` to an obstacle, nor deeper inside the clearance band), through the
+    /// motion model (the single integrator: explicit Euler `p += dt v`). The held commands
+    /// stay the law's; the velocities used are [`Coverage::applied_velocities_world`].
+    ///
+    /// Errors: [`FollowerError::BadTimeStep`] for a negative or non-finite `dt_s`,
+    /// [`FollowerError::BarrierStep`] when `barrier_rate · dt_s > 1`.
+    pub fn advance(&mut self, dt_s: f64, world: &World) -> Result<AdvanceReport, FollowerError> {
         if !(dt_s.is_finite() && dt_s >= 0.0) {
             return Err(FollowerError::BadTimeStep(dt_s));
         }
-        self.model.advance(&mut self.positions, &mut self.velocities, dt_s);
-        Ok(())
+        let barrier_rate = self.safety.barrier().barrier_rate;
+        if barrier_rate * dt_s > 1.0 {
+            return Err(FollowerError::BarrierStep { barrier_rate, dt_s });
+        }
+        let speed_limit = self.model.speed_limit_mps();
+        self.safety.filter(world, &self.positions, &self.velocities, &mut self.applied, dt_s, speed_limit);
+        self.model.advance(&mut self.positions, &mut self.applied, dt_s);
+        self.safety.measure(&self.positions, &self.velocities);
+        Ok(*self.safety.report())
     }
 
     /// Locates every follower in `domain` now (mesh number or 0, virtual u, v), without

@@ -1,6 +1,7 @@
 //! The follower layer's error type.
 
 use herd_core::InvalidKey;
+use herd_core::error::Short;
 
 /// Everything that can go wrong in the follower layer. Every variant carries the offending
 /// values; nothing in this crate panics on bad input.
@@ -125,6 +126,21 @@ pub enum FollowerError {
     /// `advance` was given a negative or non-finite time step.
     #[error("dt_s must be finite and >= 0, got {0}")]
     BadTimeStep(f64),
+    /// `advance` was given a step longer than the safety filter's barrier allows:
+    /// `barrier_rate · dt_s > 1` (see [`crate::check_time_step`]).
+    #[error(
+        "followers.barrier_rate = {} 1/s times dt_s = {} s is {}, above 1: the followers' safety filter needs \
+         barrier_rate · dt_s <= 1 (lower followers.barrier_rate or shorten the step)",
+        Short(*barrier_rate),
+        Short(*dt_s),
+        Short(barrier_rate * dt_s)
+    )]
+    BarrierStep {
+        /// `followers.barrier_rate`, 1/s.
+        barrier_rate: f64,
+        /// The step given, s.
+        dt_s: f64,
+    },
     /// [`crate::Coverage::set_commands`] was given the wrong number of velocities.
     #[error("{given} follower commands given, expected {expected}")]
     CommandCount {

@@ -5,7 +5,7 @@
 //!
 //! ```
 //! use herd_core::rng::{Stream, seeded_stream};
-//! use herd_core::{DomainView, Vec2, ladder_meshes, ladder_rest_positions};
+//! use herd_core::{Aabb2, DomainView, Obstacle, ObstacleShape, Vec2, World, ladder_meshes, ladder_rest_positions};
 //! use herd_followers::{Coverage, FollowersConfig};
 //!
 //! // Six leaders at rest: two meshes, Q̃ = [0, 2] × [0, 1].
@@ -19,10 +19,16 @@
 //! assert_eq!((followers.law_name(), followers.model_name()), ("tvd-d1", "single-integrator"));
 //! let report = followers.update(&leaders)?; // locate, map, cells, ∂C/∂p, law, map back
 //! assert_eq!(report.metrics.outside, 0);
+//! // A post 2 m off the domain: no follower senses it (sensing_range_m = 1), nothing is filtered.
+//! let post = Obstacle::new(ObstacleShape::Circle { center: Vec2::new(1.0, 3.0), radius: 0.5 })?;
+//! let world = World::new(Aabb2::new(Vec2::new(-10.0, -10.0), Vec2::new(10.0, 10.0)), vec![post])?;
 //! let before = followers.positions_world()[0];
-//! followers.advance(0.005)?; // p += dt ṗ with the held commands
+//! let moved = followers.advance(0.005, &world)?; // filter the held commands, p += dt v
+//! assert_eq!(moved.filtered, 0);
+//! assert!(followers.min_obstacle_distance_m() > 1.0); // exact, for recording
+//! assert_eq!(followers.applied_velocities_world(), followers.velocities_world());
 //! assert_eq!(followers.positions_world()[0], before + followers.velocities_world()[0] * 0.005);
-//! # Ok::<(), herd_followers::FollowerError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
 //! This crate owns:
@@ -41,6 +47,10 @@
 //!   (faer sparse LU) and [`BlockJacobi`], and the open [`LawRegistry`] that builds one from
 //!   `followers.law`;
 //! - the follower motion-model seam [`FollowerModel`] and the built-in [`SingleIntegrator`];
+//! - the followers' obstacle safety filter ([`safety`], [`Barrier`]): each follower senses the
+//!   obstacles within its own `sensing_range_m` and its velocity is filtered by a discrete
+//!   barrier, proved for convex obstacles, so that it never comes closer than
+//!   `min_clearance_m` to any obstacle (nor deeper, if it starts closer);
 //! - the stateful controller the integration crate drives ([`Coverage`]) and its scenario
 //!   table `[followers]` ([`FollowersConfig`]).
 //!
@@ -48,7 +58,8 @@
 //! The leaders are seen only through `herd_core::LeaderDomain`. This crate depends on
 //! `herd-core` and never on `herd-leaders`, `herd-planner` or `herd-sim`. It holds no leader
 //! dynamics, no time loop and no recording: the integration crate calls
-//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] every step. Laws and
+//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] with the current
+//! `herd_core::World` every step (after [`check_time_step`] once at start-up). Laws and
 //! motion models of the caller's own plug in through [`Coverage::with_parts`] (and a
 //! [`LawRegistry`] for names in scenario files).
 #![warn(missing_docs)]
@@ -68,9 +79,12 @@ pub mod model;
 pub mod parallel;
 mod polygon;
 pub mod rect;
+pub mod safety;
 pub mod voronoi;
 
-pub use config::{DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, TransformKind};
+pub use config::{
+    DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, TransformKind, check_time_step,
+};
 pub use coverage::{Coverage, CoverageMetrics, FollowerLocation, StepReport};
 pub use delaunay::TriangulationStats;
 pub use density::{Density, GaussianComponent};
@@ -84,4 +98,5 @@ pub use location::{DomainMaps, Location, MeshMap};
 pub use model::{FollowerModel, SingleIntegrator};
 pub use parallel::PARALLEL_MIN_GENERATORS;
 pub use rect::Rect;
+pub use safety::{AdvanceReport, Barrier};
 pub use voronoi::VoronoiCells;

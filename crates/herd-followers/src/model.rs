@@ -27,9 +27,24 @@ pub trait FollowerModel: Send + Sync + std::fmt::Debug {
     /// `velocities_world` (e.g. saturated); returns how many were limited.
     fn command(&mut self, positions_world: &[Vec2], desired_world: &[Vec2], velocities_world: &mut [Vec2]) -> usize;
 
-    /// Moves the robots by `dt_s` (finite, ≥ 0) with the held commands (and may update them,
-    /// e.g. a unicycle's heading).
+    /// Moves the robots by `dt_s` (finite, ≥ 0) with `velocities_world`: this step's
+    /// velocities, i.e. the held commands after the safety filter ([`crate::safety`]). The
+    /// model may change them (e.g. to what a unicycle's heading allows); what it leaves there
+    /// is what [`crate::Coverage::applied_velocities_world`] reports. The held commands
+    /// themselves are not passed and stay unchanged. The filter's guarantee (no robot closer
+    /// than `min_clearance_m` to an obstacle) is proved for `p += dt_s · v`, which is what the
+    /// [`SingleIntegrator`] does; its bookkeeping assumes that no robot moves farther than
+    /// `‖v‖ · dt_s` with the velocity `v` it is given. A model that moves otherwise carries its
+    /// own proof.
     fn advance(&mut self, positions_world: &mut [Vec2], velocities_world: &mut [Vec2], dt_s: f64);
+
+    /// The robots' largest world speed, m/s, or `None` (the default) for no limit. The safety
+    /// filter scales the velocities it changes down to it (which keeps the guarantee, see
+    /// [`crate::safety`]); a velocity it leaves alone is the held command, which `command`
+    /// has limited.
+    fn speed_limit_mps(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// ṗ = u: the command is the desired velocity, limited to `max_speed_mps` (none when
@@ -83,5 +98,9 @@ impl FollowerModel for SingleIntegrator {
         for (p, v) in positions_world.iter_mut().zip(velocities_world.iter()) {
             *p += v * dt_s;
         }
+    }
+
+    fn speed_limit_mps(&self) -> Option<f64> {
+        self.max_speed_mps
     }
 }

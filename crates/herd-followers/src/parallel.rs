@@ -11,3 +11,15 @@ pub const PARALLEL_MIN_GENERATORS: usize = 4096;
 pub(crate) fn min_split(n: usize, grain: usize) -> usize {
     if n >= PARALLEL_MIN_GENERATORS { grain } else { usize::MAX }
 }
+
+/// From this many items on, the loops whose per-item work is a few tens of instructions (the
+/// safety filter's passes) run on the rayon pool: below it, waking the pool costs more than
+/// it saves.
+pub const PARALLEL_MIN_LIGHT: usize = 16 * PARALLEL_MIN_GENERATORS;
+
+/// [`min_split`] for the light loops: `grain` items from [`PARALLEL_MIN_LIGHT`] on, otherwise
+/// no split.
+#[inline]
+pub(crate) fn min_split_light(n: usize, grain: usize) -> usize {
+    if n >= PARALLEL_MIN_LIGHT { grain } else { usize::MAX }
+}

@@ -1,5 +1,6 @@
 //! A warm coverage step allocates nothing: the laws lloyd, tvd-d1 and block-jacobi, uniform and
-//! Gaussian density, both transforms, sequential (N below the parallel threshold) and parallel (N above it).
+//! Gaussian density, both transforms, sequential (N below the parallel threshold) and parallel (N above it),
+//! with the safety filter working against obstacles on both sides of the domain.
 //!
 //! The parallel case runs inside a rayon pool, as `herd batch` runs do: called from a thread
 //! outside the pool, rayon hands each parallel loop to the pool through its injector queue,
@@ -9,9 +10,9 @@
 //! would allocate alongside the measured steps.
 mod common;
 
-use common::{Motion, OwnedDomain, moving_domain};
-use herd_core::Vec2;
+use common::{Motion, OwnedDomain, moving_domain, world_with};
 use herd_core::rng::{Stream, seeded_stream};
+use herd_core::{ObstacleShape, Vec2, World};
 use herd_followers::{
     Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, PARALLEL_MIN_GENERATORS,
     TransformKind,
@@ -27,23 +28,38 @@ fn domains(steps: usize) -> Vec<OwnedDomain> {
     (0..steps).map(|k| moving_domain(10, motion, k as f64 * DT_S)).collect()
 }
 
+/// Obstacles across both sides of the domain, so that the safety filter works in every step.
+fn world() -> World {
+    world_with(vec![
+        ObstacleShape::Circle { center: Vec2::new(1.0, -0.1), radius: 0.5 },
+        ObstacleShape::Rectangle {
+            center: Vec2::new(-0.2, -1.8),
+            half_extents: Vec2::new(0.6, 0.4),
+            rotation_rad: 0.3,
+        },
+        ObstacleShape::Polygon { points: vec![Vec2::new(2.0, -1.6), Vec2::new(2.8, -1.9), Vec2::new(2.5, -1.2)] },
+    ])
+}
+
 /// Allocations (blocks) made by `measured` warm steps after `warm` steps.
 fn blocks_per_run(cfg: &FollowersConfig, warm: usize, measured: usize) -> u64 {
     let ds = domains(warm + measured);
+    let world = world();
     let mut rng = seeded_stream(5, Stream::FollowerInit);
     let mut cov = Coverage::new(cfg, &ds[0], &mut rng).expect("valid config");
     for d in &ds[..warm] {
         cov.update(d).expect("update");
-        cov.advance(DT_S).expect("advance");
+        cov.advance(DT_S, &world).expect("advance");
     }
     let before = dhat::HeapStats::get().total_blocks;
     for d in &ds[warm..] {
         cov.update(d).expect("update");
         cov.evaluate(d).expect("evaluate");
         cov.locate_all(d).expect("locate");
-        cov.advance(DT_S).expect("advance");
+        cov.advance(DT_S, &world).expect("advance");
     }
     let after = dhat::HeapStats::get().total_blocks;
+    assert!(cov.last_advance().filtered > 0, "{cfg:?}: the safety filter worked");
     let (rebuilds, _) = cov.cells().triangulation_counts();
     assert_eq!(rebuilds, 1, "{cfg:?}: the measured steps repaired the triangulation");
     after - before

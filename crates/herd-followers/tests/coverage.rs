@@ -1,7 +1,7 @@
 //! The controller: convergence in a static rectangle, moving domains, recording calls.
 mod common;
 
-use common::{Motion, moving_domain, rest_domain};
+use common::{Motion, moving_domain, open_world, rest_domain};
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::{Coverage, FollowersConfig, InitKind, TransformKind};
@@ -16,7 +16,7 @@ fn run_static(cov: &mut Coverage, d: &common::OwnedDomain, seconds: f64, dt: f64
     let mut e = Vec::with_capacity(steps + 1);
     for _ in 0..steps {
         e.push(cov.update(d).unwrap().metrics.e_c);
-        cov.advance(dt).unwrap();
+        cov.advance(dt, open_world()).unwrap();
     }
     e.push(cov.evaluate(d).unwrap().e_c);
     e
@@ -67,7 +67,7 @@ fn tvd_c_decays_like_exp_minus_k_t() {
             if s == 0 {
                 e0 = r.metrics.e_c;
             }
-            cov.advance(dt).unwrap();
+            cov.advance(dt, open_world()).unwrap();
         }
         let e1 = cov.evaluate(&d).unwrap().e_c;
         if fell_back {
@@ -123,7 +123,7 @@ fn moving_domain_followers_stay_inside_and_converge() {
                     let r = cov.update(&d).unwrap();
                     max_outside = max_outside.max(r.metrics.outside);
                 }
-                cov.advance(dt).unwrap();
+                cov.advance(dt, open_world()).unwrap();
             }
             let d_end = moving_domain(10, motion, t_end);
             let m = *cov.evaluate(&d_end).unwrap();
@@ -160,8 +160,8 @@ fn recording_calls_change_neither_commands_nor_trajectories() {
         // tolerance: recorded cells partition Q̃ to 1e-12 relative
         assert!((cell_area - 4.0).abs() < 4e-12);
         assert_eq!(b.velocities_world(), &v[..]);
-        a.advance(0.001).unwrap();
-        b.advance(0.001).unwrap();
+        a.advance(0.001, open_world()).unwrap();
+        b.advance(0.001, open_world()).unwrap();
     }
     // bit-for-bit identical
     assert_eq!(a.positions_world(), b.positions_world());
@@ -188,7 +188,7 @@ fn followers_outside_are_counted_and_brought_back() {
     assert_eq!(locs[11].map_mesh, 1);
     for _ in 0..2000 {
         cov.update(&d).unwrap();
-        cov.advance(0.001).unwrap();
+        cov.advance(0.001, open_world()).unwrap();
     }
     let m = *cov.evaluate(&d).unwrap();
     assert_eq!(m.outside, 0, "followers return into S");
@@ -218,7 +218,7 @@ fn explicit_grid_and_random_init_place_followers_inside() {
     let bad = FollowersConfig { count: 3, ..c };
     assert!(Coverage::new(&bad, &d, &mut seeded_stream(1, Stream::FollowerInit)).is_err());
     let mut cov = Coverage::new(&FollowersConfig::default(), &d, &mut seeded_stream(1, Stream::FollowerInit)).unwrap();
-    assert!(cov.advance(f64::NAN).is_err());
+    assert!(cov.advance(f64::NAN, open_world()).is_err());
     let mut broken = d.clone();
     broken.positions[3].x = f64::NAN;
     assert!(cov.update(&broken).is_err());
@@ -234,7 +234,7 @@ fn coincident_followers_separate() {
     let mut cov = Coverage::from_world_positions(&cfg("tvd-d1", 8), &d, pts).unwrap();
     for _ in 0..3000 {
         cov.update(&d).unwrap();
-        cov.advance(0.002).unwrap();
+        cov.advance(0.002, open_world()).unwrap();
     }
     let p = cov.positions_world();
     let min_d = (0..8)
@@ -252,7 +252,7 @@ fn a_single_follower_goes_to_the_centre_of_q() {
             .unwrap();
     for _ in 0..2000 {
         cov.update(&d).unwrap();
-        cov.advance(0.005).unwrap();
+        cov.advance(0.005, open_world()).unwrap();
     }
     let l = cov.locate_all(&d).unwrap()[0];
     // tolerance: 1e-6 m from the centroid (1, 0.5) of Q̃ = [0, 2] × [0, 1]
@@ -283,7 +283,7 @@ fn large_n_results_do_not_depend_on_the_number_of_threads() {
             for k in 0..6 {
                 let d = moving_domain(10, motion, k as f64 * 0.005);
                 e_c.push(cov.update(&d).unwrap().metrics.e_c.to_bits());
-                cov.advance(0.005).unwrap();
+                cov.advance(0.005, open_world()).unwrap();
             }
             let bits = |v: &[Vec2]| v.iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits()]).collect::<Vec<u64>>();
             (e_c, bits(cov.positions_world()), bits(cov.velocities_world()))

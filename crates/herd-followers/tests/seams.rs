@@ -2,7 +2,7 @@
 //! and commands set by the caller.
 mod common;
 
-use common::rest_domain;
+use common::{open_world, rest_domain};
 use herd_core::Vec2;
 use herd_core::rng::{Stream, seeded_stream};
 use herd_followers::{
@@ -56,7 +56,7 @@ impl FollowerModel for Counting {
 fn trajectory(cov: &mut Coverage, d: &common::OwnedDomain) -> Vec<Vec2> {
     for _ in 0..40 {
         cov.update(d).unwrap();
-        cov.advance(0.005).unwrap();
+        cov.advance(0.005, open_world()).unwrap();
     }
     cov.positions_world().to_vec()
 }
@@ -112,13 +112,14 @@ fn a_registered_law_is_built_by_name_and_unknown_names_list_the_registered_ones(
 #[test]
 fn commands_set_by_the_caller_are_held_and_speed_limited() {
     let d = rest_domain(6, Vec2::zeros(), 0.0, 1.0);
-    let cfg = FollowersConfig { count: 3, max_speed_mps: 1.0, ..FollowersConfig::default() };
+    // barrier_rate · dt ≤ 1 for the 0.1 s step below.
+    let cfg = FollowersConfig { count: 3, max_speed_mps: 1.0, barrier_rate: 10.0, ..FollowersConfig::default() };
     let mut cov = Coverage::new(&cfg, &d, &mut seeded_stream(2, Stream::FollowerInit)).unwrap();
     let start = cov.positions_world().to_vec();
     let cmds = [Vec2::new(0.5, 0.0), Vec2::new(0.0, -3.0), Vec2::new(0.0, 0.0)];
     cov.set_commands(&cmds).unwrap();
     assert_eq!(cov.velocities_world(), &[Vec2::new(0.5, 0.0), Vec2::new(0.0, -1.0), Vec2::zeros()]);
-    cov.advance(0.1).unwrap();
+    cov.advance(0.1, open_world()).unwrap();
     assert_eq!(cov.positions_world()[1], start[1] + Vec2::new(0.0, -1.0) * 0.1);
     assert!(matches!(cov.set_commands(&cmds[..2]), Err(FollowerError::CommandCount { given: 2, expected: 3 })));
     let bad = [cmds[0], Vec2::new(f64::NAN, 0.0), cmds[2]];

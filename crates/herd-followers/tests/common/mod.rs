@@ -3,7 +3,7 @@
 
 use herd_core::domain::ladder_rest_positions;
 use herd_core::geom::is_strictly_convex_ccw;
-use herd_core::{LeaderDomain, Mesh, Vec2, ladder_meshes};
+use herd_core::{Aabb2, LeaderDomain, Mesh, Obstacle, ObstacleShape, Vec2, World, ladder_meshes};
 use rand::Rng;
 
 /// A leader domain owned by the test.
@@ -133,4 +133,16 @@ pub fn grid_points(n: usize, width: f64, height: f64) -> impl Iterator<Item = Ve
         let (r, c) = (k / cols, k % cols);
         Vec2::new((c as f64 + 0.5) * width / cols as f64, (r as f64 + 0.5) * height / rows as f64)
     })
+}
+
+/// A world without obstacles (the safety filter then changes nothing but absurd speeds).
+pub fn open_world() -> &'static World {
+    static OPEN: std::sync::OnceLock<World> = std::sync::OnceLock::new();
+    OPEN.get_or_init(|| world_with(Vec::new()))
+}
+
+/// A world with the given obstacles (bounds ±10³ m).
+pub fn world_with(shapes: Vec<ObstacleShape>) -> World {
+    let obstacles = shapes.into_iter().map(|s| Obstacle::new(s).expect("valid obstacle")).collect();
+    World::new(Aabb2::new(Vec2::new(-1e3, -1e3), Vec2::new(1e3, 1e3)), obstacles).expect("valid bounds")
 }
