@@ -282,6 +282,8 @@ pub(crate) struct SafetyFilter {
     barrier: Barrier,
     shapes: Shapes,
     watch: Vec<Watch>,
+    /// Each follower's `bound_mps²`, apart for the comparison at every command change.
+    bound_sq: Vec<f64>,
     /// The followers whose time ends before `due_until_s`, by that time, as sorted at the
     /// last scan; those before `due_next` have been visited.
     due: Vec<(f64, u32)>,
@@ -304,6 +306,7 @@ impl SafetyFilter {
             barrier,
             shapes: Shapes::default(),
             watch: vec![Watch::UNKNOWN; followers],
+            bound_sq: vec![0.0; followers],
             due: Vec::with_capacity(followers),
             due_next: 0,
             due_until_s: f64::NEG_INFINITY,
@@ -332,15 +335,17 @@ impl SafetyFilter {
             return; // the next step evaluates every follower anyway
         }
         let (barrier, t) = (self.barrier, self.clock_s);
-        for (i, (w, v0)) in self.watch.iter_mut().zip(commands).enumerate() {
+        for (i, (b2, v0)) in self.bound_sq.iter_mut().zip(commands).enumerate() {
             let s2 = v0.norm_squared();
-            if s2 <= w.bound_mps * w.bound_mps {
+            if s2 <= *b2 {
                 continue;
             }
+            let w = &mut self.watch[i];
             let margin_m = w.margin_m - w.bound_mps * (t - w.margin_t_s);
             let bound_mps = SPEED_HEADROOM * s2.sqrt();
             let clear_until_s = barrier.clear_until_s(margin_m, t, bound_mps);
             *w = Watch { margin_m, margin_t_s: t, bound_mps, clear_until_s, urgent: w.urgent };
+            *b2 = bound_mps * bound_mps;
             if clear_until_s < self.due_until_s && !w.urgent {
                 w.urgent = true;
                 self.urgent.push(i as u32);
@@ -473,10 +478,14 @@ impl SafetyFilter {
             let n = positions.len();
             self.watch
                 .par_iter_mut()
+                .zip(self.bound_sq.par_iter_mut())
                 .zip(positions)
                 .zip(commands)
                 .with_min_len(min_split_light(n, PAR_LEN))
-                .for_each(|((w, p), v0)| *w = bound(*p, *v0, false));
+                .for_each(|(((w, b2), p), v0)| {
+                    *w = bound(*p, *v0, false);
+                    *b2 = w.bound_mps * w.bound_mps;
+                });
             self.all = false;
             self.scan(step.end_s + SCAN_PERIOD_S);
             return;
@@ -485,6 +494,7 @@ impl SafetyFilter {
             let k = i as usize;
             let w = bound(positions[k], commands[k], self.watch[k].urgent);
             self.watch[k] = w;
+            self.bound_sq[k] = w.bound_mps * w.bound_mps;
             if w.clear_until_s < self.due_until_s && !w.urgent {
                 self.watch[k].urgent = true;
                 self.urgent.push(i);
