@@ -93,11 +93,18 @@ fn scenario_file(name: &str) -> String {
 
 #[test]
 fn squeeze_compresses_the_rungs_and_passes_within_the_strain_bound() {
-    let (status, reason, compression, peak) = run_measured(&scenario_file("squeeze.toml"));
-    assert_eq!(status, "goal_reached", "{reason}");
-    assert!(compression >= 0.08, "the passage must compress a rung by ≥ 8 %, got {compression}");
+    // A 1.2 m passage for a 1 m ladder.
+    passes_compressed_within_the_strain_bound("squeeze.toml", 0.08);
+}
+
+/// `scenarios/NAME` ends `goal_reached`, some rung compressed by at least `min_compression`,
+/// every strain below the Lemma's e*.
+fn passes_compressed_within_the_strain_bound(name: &str, min_compression: f64) {
+    let (status, reason, compression, peak) = run_measured(&scenario_file(name));
+    assert_eq!(status, "goal_reached", "{name}: {reason}");
+    assert!(compression >= min_compression, "{name}: a rung must compress by ≥ {min_compression}, got {compression}");
     let e_star = 3.0 - 2.0 * 2f64.sqrt();
-    assert!(peak < e_star, "strain {peak} above e* = {e_star}");
+    assert!(peak < e_star, "{name}: strain {peak} above e* = {e_star}");
 }
 
 #[test]
@@ -132,4 +139,10 @@ fn the_corridor_is_passed_by_ladders_of_10_20_and_30_leaders() {
         let (status, reason) = run_checked(&bundled("corridor.toml", Some(m)));
         assert_eq!(status, "goal_reached", "{m} leaders: {reason}");
     }
+}
+
+#[test]
+fn the_paper_scenario_squeezes_the_body_between_obstacles_on_both_sides() {
+    // Three passages 1.6–1.8 m wide for a 1 m ladder: the sensing forces compress the rungs.
+    passes_compressed_within_the_strain_bound("paper.toml", 0.06);
 }

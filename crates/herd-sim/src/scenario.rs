@@ -368,6 +368,7 @@ impl Scenario {
         self.leaders.validate().map_err(|e| e.within("leaders"))?;
         self.followers.validate_with(&registries.laws).map_err(|e| e.within("followers"))?;
         self.sim.validate().map_err(|e| e.within("sim"))?;
+        herd_followers::check_time_step(&self.followers, self.sim.dt_s).map_err(|e| e.within("followers"))?;
         self.output.validate().map_err(|e| e.within("output"))?;
         let dt = self.sim.dt_s;
         for (key, period) in

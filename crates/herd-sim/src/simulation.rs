@@ -471,7 +471,9 @@ impl Simulation {
             && let Some(c) = self.coverage.as_mut()
         {
             let update = k.is_multiple_of(self.update_every);
-            let moved = c.advance(dt).and_then(|()| if update { c.update(&self.network).map(|_| ()) } else { Ok(()) });
+            let world = self.world.world();
+            let moved =
+                c.advance(dt, world).and_then(|_| if update { c.update(&self.network).map(|_| ()) } else { Ok(()) });
             if let Err(error) = moved {
                 diverged = Some(Divergence::FollowerStep { step: k, t_s, error });
             }
@@ -596,7 +598,15 @@ impl Simulation {
         let reference = self.clock.sample(&self.planned.trajectory, t_s);
         let min_follower_clearance_m = match &self.coverage {
             Some(c) if !world.obstacles().is_empty() => {
-                c.positions_world().iter().map(|p| world.signed_distance(*p)).fold(f64::INFINITY, f64::min)
+                // The safety filter's bounds give the exact distance cheaply when no follower is
+                // inside; the signed distance (negative inside) only when one is.
+                // (+∞ before the first advance, when the filter has not seen this world yet.)
+                let outside_m = c.min_obstacle_distance_m();
+                if outside_m > 0.0 && outside_m.is_finite() {
+                    outside_m
+                } else {
+                    c.positions_world().iter().map(|p| world.signed_distance(*p)).fold(f64::INFINITY, f64::min)
+                }
             }
             _ => f64::INFINITY,
         };
@@ -641,7 +651,7 @@ impl Simulation {
             leader_velocities: self.network.velocities(),
             followers: self.coverage.as_ref().map(|c| FollowerFrame {
                 positions: c.positions_world(),
-                velocities: c.velocities_world(),
+                velocities: c.applied_velocities_world(),
                 locations: c.locations(),
             }),
             reference: &reference,

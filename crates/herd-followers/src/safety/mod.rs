@@ -145,7 +145,7 @@ impl Barrier {
         let mut few = Few::default();
         shapes.for_each_within(p, |s| few.push(Constraint::barrier(s, rate, clearance), v0));
         if few.met {
-            return Resolved { velocity: limit_speed(v0, cap), stopped: false };
+            return Resolved { velocity: self.keep_or_limit(v0, cap), stopped: false };
         }
         if few.count <= FEW {
             return qp::resolve(&few.constraints[..few.count], v0, cap);
@@ -160,6 +160,18 @@ impl Barrier {
     fn speed_cap(&self, model_mps: Option<f64>) -> f64 {
         let cap = self.barrier_rate * (self.sensing_range_m - self.min_clearance_m);
         model_mps.map_or(cap, |m| m.min(cap))
+    }
+
+    /// A command that meets every constraint, limited to `cap`, but returned bit for bit when
+    /// `cap` is the motion model's limit (below the sensing cap) and the command exceeds it
+    /// only by rounding: the coverage step has already scaled it to that speed, and scaling it
+    /// again would change it in the last bits, which a chaotic law (TVD-C) amplifies into a
+    /// different run. The sensing cap, which the guarantee needs, is applied exactly.
+    #[inline]
+    fn keep_or_limit(&self, v0: Vec2, cap: f64) -> Vec2 {
+        let sensing_cap = self.barrier_rate * (self.sensing_range_m - self.min_clearance_m);
+        let rounding = 1.0 + 8.0 * f64::EPSILON;
+        if cap < sensing_cap && v0.norm_squared() <= cap * cap * rounding { v0 } else { limit_speed(v0, cap) }
     }
 
     /// Until when a follower at least `margin_m` from every obstacle at `t0_s`, moving at
