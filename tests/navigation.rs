@@ -77,6 +77,14 @@ fn run_measured(text: &str) -> (String, String, f64, f64) {
         }
     }
     let outcome = sim.outcome().unwrap();
+    // The figures of the closing note: `cargo test --release --test navigation -- --nocapture`.
+    eprintln!(
+        "{name}: {} at t = {:.2} s, largest compression {:.1} %, largest |strain| {:.3}",
+        outcome.status().as_str(),
+        sim.time_s(),
+        100.0 * compression,
+        peak
+    );
     assert!(
         matches!(outcome, Outcome::GoalReached { .. } | Outcome::Stalled(_)),
         "{name}: ended {} ({outcome})",
