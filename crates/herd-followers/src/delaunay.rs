@@ -11,15 +11,22 @@
 //!    check alone proves the moved mesh is still a triangulation of the same point set;
 //! 2. when some triangle turned over, holds back the moved vertices of the inverted triangles
 //!    at their old positions (transitively, until nothing is inverted), and after step 3
-//!    relocates each of them: flips its star down to three triangles, dissolves it, and
-//!    re-inserts it at its new position (walk, split, flips);
+//!    relocates them: first removes every one of them (flips its star down to three
+//!    triangles and dissolves it), then re-inserts them at their new positions (walk, split,
+//!    flips). Removing all before inserting any matters: a held vertex's new position may be
+//!    another held vertex's old one (followers sliding along a side, or leaving a corner they
+//!    shared), and inserting it there before that other vertex left would look like two
+//!    coincident generators;
 //! 3. restores the Delaunay property by Lawson edge flips driven by the exact `incircle`
 //!    predicate (an illegal edge of a valid triangulation is always flippable, and the flips end
 //!    at a Delaunay triangulation);
 //! 4. rebuilds from scratch with `spade`'s bulk load only on the first call, when the point
 //!    count or the rectangle changes, when more than `MAX_RELOCATED` (256) vertices would need
-//!    relocating, or in a degenerate case of the relocation (a vertex on another vertex or on
-//!    the hull, a star that cannot be flipped down).
+//!    relocating, or in a degenerate case of the relocation (a star that cannot be flipped
+//!    down, a vertex on the hull, or a vertex inserted on another one). Two generators at the
+//!    same point always take this path, kept or fresh: the rebuild reports the ids `spade`
+//!    merged away as [`Update::Merged`], and the caller moves those apart and retries, so a
+//!    repaired triangulation and a fresh one see the same generators and give the same cells.
 //!
 //! The mesh is stored as flat half-edge arrays (three per triangle, `delaunator` style): half-edge
 //! `e` runs from `tri[e]` to `tri[e.next()]` with its triangle on the left, and `twin[e]` is the
@@ -71,6 +78,18 @@ fn morton(x: u32, y: u32) -> u32 {
         (v | (v << 1)) & 0x5555_5555
     }
     spread(x) | (spread(y) << 1)
+}
+
+/// Writes to `out`, sorted, the ids of the generators at the same point as a generator of
+/// smaller id (−0 and +0 are the same coordinate). Allocates: only for a rebuild that found
+/// coincident generators.
+fn coincident_but_smallest(points: &[Vec2], out: &mut Vec<GeneratorId>) {
+    let key = |p: Vec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
+    let mut by_point: Vec<((u64, u64), usize)> = points.iter().enumerate().map(|(i, &p)| (key(p), i)).collect();
+    by_point.sort_unstable();
+    out.clear();
+    out.extend(by_point.windows(2).filter(|w| w[0].0 == w[1].0).map(|w| GeneratorId::new(w[1].1)));
+    out.sort_unstable();
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -125,6 +144,9 @@ pub(crate) struct Triangulation {
     old: Vec<Vec2>,
     /// Generators held back for relocation by the current repair.
     held: Vec<VertexId>,
+    /// Per removed held vertex: a neighbour it had when it was removed (where the walk of its
+    /// re-insertion starts) and the two triangle slots its removal freed.
+    removed: Vec<(VertexId, [HalfEdge; 2])>,
     stats: TriangulationStats,
     rebuilds: usize,
     repairs: usize,
@@ -134,7 +156,8 @@ pub(crate) struct Triangulation {
 pub(crate) enum Update {
     /// The triangulation holds every generator.
     Ready,
-    /// `spade` merged coincident generators: these ids are missing and must be moved apart.
+    /// `spade` merged coincident generators: these ids (all but the smallest of each group)
+    /// must be moved apart.
     Merged,
 }
 
@@ -189,8 +212,9 @@ impl Triangulation {
     /// Moves the generators to `target` (internal order). When the moved mesh is still valid
     /// (the common case), Lawson flips make it Delaunay again. Otherwise the vertices of the
     /// inverted triangles (and, transitively, of triangles that their staying behind inverts)
-    /// are held back, the rest is moved and made Delaunay, and each held-back vertex is then
-    /// removed (flipped down to degree 3 and dissolved) and re-inserted at its target. Returns
+    /// are held back, the rest is moved and made Delaunay, and the held-back vertices are then
+    /// all removed (each flipped down to degree 3 and dissolved) and re-inserted at their
+    /// targets ([`Self::relocate`]). Returns
     /// false (triangulation invalid, rebuild needed) only for degenerate cases or when more
     /// than [`MAX_RELOCATED`] vertices would need relocating.
     fn repair(&mut self, target: &[Vec2]) -> bool {
@@ -218,22 +242,49 @@ impl Triangulation {
             }
         }
         let mut flips = self.legalize_all();
-        let mut held = std::mem::take(&mut self.held);
-        for &v in &held {
-            match self.relocate(v, target[v.index()]) {
-                Some(f) => flips += f,
-                None => {
-                    self.held = held;
-                    self.valid = false;
-                    return false;
-                }
-            }
-        }
-        self.stats = TriangulationStats { rebuilt: false, flips, relocated: held.len() };
-        held.clear();
+        let held = std::mem::take(&mut self.held);
+        let relocated = self.relocate(&held, target);
+        let relocated_count = held.len();
         self.held = held;
+        let Some(relocation_flips) = relocated else {
+            self.valid = false;
+            return false;
+        };
+        flips += relocation_flips;
+        self.stats = TriangulationStats { rebuilt: false, flips, relocated: relocated_count };
         self.repairs += 1;
         true
+    }
+
+    /// Removes every vertex of `held` from the mesh, then inserts them again at their
+    /// `target`s in the reverse order, keeping the mesh Delaunay. In reverse order the
+    /// neighbour each one had at its removal is in the mesh again when it is inserted, so its
+    /// walk starts next to its old position. Returns the number of flips, or None in a
+    /// degenerate case (two targets on one point among them).
+    fn relocate(&mut self, held: &[VertexId], target: &[Vec2]) -> Option<usize> {
+        let mut removed = std::mem::take(&mut self.removed);
+        removed.clear();
+        let mut flips = 0;
+        let mut ok = true;
+        for &v in held {
+            let Some((f, near, free)) = self.remove(v) else {
+                ok = false;
+                break;
+            };
+            flips += f;
+            removed.push((near, free));
+        }
+        if ok {
+            for (&v, &(near, free)) in held.iter().zip(&removed).rev() {
+                let Some(f) = self.insert(v, target[v.index()], near, free) else {
+                    ok = false;
+                    break;
+                };
+                flips += f;
+            }
+        }
+        self.removed = removed;
+        ok.then_some(flips)
     }
 
     /// Appends to `held` the moved generator vertices (not yet held) of every triangle that is
@@ -254,35 +305,28 @@ impl Triangulation {
         }
     }
 
-    /// Removes vertex `v` from the mesh and inserts it again at `to`, keeping the mesh
-    /// Delaunay. Returns the number of flips, or None in a degenerate case.
-    fn relocate(&mut self, v: VertexId, to: Vec2) -> Option<usize> {
+    /// Removes vertex `v` from the mesh, keeping it Delaunay. Returns the number of flips, a
+    /// vertex that was `v`'s neighbour and the two triangle slots the removal freed (for
+    /// [`Self::insert`]), or None for a hull vertex (never a generator).
+    ///
+    /// The star of `v` is flipped down to three triangles by clipping ears of the polygon of
+    /// its neighbours: flipping the edge v → w replaces the two triangles at w by the ear
+    /// (y, w, x) and a triangle (x, v, y). Only the ear must be a proper triangle of the hole:
+    /// (x, v, y) is dropped with `v`, so it may be flat or turned over, as when `v` lies on the
+    /// chord x y, which happens for generators on a side of the rectangle (a strictly convex
+    /// quad (v, x, w, y) would be needed to flip geometrically, and may not exist).
+    fn remove(&mut self, v: VertexId) -> Option<(usize, VertexId, [HalfEdge; 2])> {
         let mut flips = 0;
-        // Flip the star of v down to three triangles.
         self.stack.clear();
         loop {
             let e0 = self.out_edge[v.index()];
-            let mut e = e0;
-            let mut degree = 0;
-            let mut flippable = None;
-            loop {
-                degree += 1;
-                let f = self.twin_of(e)?;
-                // e = v → w in (v, w, x); twin w → v in (w, v, y); flip gives (x, v, y), (y, w, x).
-                let (w, x, y, vv) = (self.from(e.next()), self.from(e.prev()), self.from(f.prev()), self.from(e));
-                if flippable.is_none() && orient2d(y, w, x) > 0.0 && orient2d(x, vv, y) > 0.0 {
-                    flippable = Some(e);
-                }
-                // None: a hull vertex (never a generator: the hull is the ghosts).
-                e = self.twin_of(e.prev())?;
-                if e == e0 || degree > self.tri.len() {
-                    break;
-                }
-            }
+            let degree = self.degree(e0)?;
             if degree <= 3 {
                 break;
             }
-            self.flip(flippable?);
+            // Two ears exist in a simple polygon of four or more vertices, so one is found.
+            let ear = self.find_ear(e0, degree)?;
+            self.flip(ear);
             flips += 1;
         }
         // Dissolve the three triangles (v, w0, w1), (v, w1, w2), (v, w2, w0) into (w0, w1, w2).
@@ -302,10 +346,75 @@ impl Triangulation {
         self.stack.retain(|&h| h.triangle() != t1.triangle() && h.triangle() != t2.triangle());
         self.stack.extend_from_slice(&[t0, t0.at(1), t0.at(2)]);
         flips += self.legalize_stack();
-        // Insert v at `to`: walk from a triangle next to w0 to the one holding `to`.
+        Some((flips, w0, [t1, t2]))
+    }
+
+    /// The number of half-edges around the origin of `e0` (counter-clockwise), or None when
+    /// it is on the hull.
+    fn degree(&self, e0: HalfEdge) -> Option<usize> {
+        let mut e = e0;
+        let mut degree = 0;
+        loop {
+            degree += 1;
+            e = self.twin_of(e.prev())?;
+            if e == e0 || degree > self.tri.len() {
+                return Some(degree);
+            }
+        }
+    }
+
+    /// An out-edge v → w (around the origin v of `e0`) whose flip clips an ear of the polygon
+    /// of v's neighbours: with y before and x after w (counter-clockwise), (y, w, x) is strictly
+    /// counter-clockwise and no other neighbour lies in it or on its sides (exact predicates).
+    fn find_ear(&self, e0: HalfEdge, degree: usize) -> Option<HalfEdge> {
+        let mut e = e0;
+        for _ in 0..degree {
+            // e = v → w in (v, w, x); its twin w → v in (w, v, y).
+            let f = self.twin_of(e)?;
+            let (w, x, y) = (self.from(e.next()), self.from(e.prev()), self.from(f.prev()));
+            if orient2d(y, w, x) > 0.0 && self.ear_is_empty(e, degree, [y, w, x]) {
+                return Some(e);
+            }
+            e = self.twin_of(e.prev())?;
+        }
+        None
+    }
+
+    /// True when no neighbour of the origin of `e` other than the ear's corners (the far ends
+    /// of `e` and of the out-edges before and after it) lies in the closed triangle `ear`.
+    fn ear_is_empty(&self, e: HalfEdge, degree: usize, ear: [Coord<f64>; 3]) -> bool {
+        let [y, w, x] = ear;
+        // Skip e (w) and the next out-edge (x); the last one visited before e is y's.
+        let mut g = e;
+        for _ in 0..2 {
+            match self.twin_of(g.prev()) {
+                Some(h) => g = h,
+                None => return false,
+            }
+        }
+        for _ in 3..degree {
+            let z = self.from(g.next());
+            if orient2d(y, w, z) >= 0.0 && orient2d(w, x, z) >= 0.0 && orient2d(x, y, z) >= 0.0 {
+                return false;
+            }
+            match self.twin_of(g.prev()) {
+                Some(h) => g = h,
+                None => return false,
+            }
+        }
+        true
+    }
+
+    /// Inserts the removed vertex `v` at `to` into the two `free` triangle slots, keeping the
+    /// mesh Delaunay; the walk to the triangle holding `to` starts next to vertex `near`.
+    /// Returns the number of flips, or None when `to` is on a vertex (coincident generators)
+    /// or on the hull.
+    fn insert(&mut self, v: VertexId, to: Vec2, near: VertexId, free: [HalfEdge; 2]) -> Option<usize> {
+        let [t1, t2] = free;
+        self.stack.clear();
         self.pos[v.index()] = to;
         let q = coord(to);
-        let mut t = self.out_edge[w0.index()].first();
+        let mut t = self.out_edge[near.index()].first();
         let mut steps = 0;
         let (t, on_edge) = loop {
             steps += 1;
@@ -336,8 +445,8 @@ impl Triangulation {
         if let Some(h) = on_edge {
             // No twin: on the hull, which cannot happen inside the ghost square.
             let f = self.twin_of(h)?;
-            self.split_edge(h, f, v, [t1, t2]);
-            return Some(flips + self.legalize_stack());
+            self.split_edge(h, f, v, free);
+            return Some(self.legalize_stack());
         }
         // Split (a, b, c) into (a, b, v), (b, c, v), (c, a, v) in slots t, t1, t2.
         let (a, b, c) = (self.origin(t), self.origin(t.at(1)), self.origin(t.at(2)));
@@ -352,8 +461,7 @@ impl Triangulation {
         self.out_edge[c.index()] = t2;
         self.out_edge[v.index()] = t.at(2);
         self.stack.extend_from_slice(&[t, t1, t2]);
-        flips += self.legalize_stack();
-        Some(flips)
+        Some(self.legalize_stack())
     }
 
     /// Writes the three vertices of the triangle whose first half-edge is `t`.
@@ -405,12 +513,19 @@ impl Triangulation {
         let dt = DelaunayTriangulation::<Site>::bulk_load(sites)?;
         missing.clear();
         if dt.num_vertices() < n + GHOSTS {
-            let mut seen = vec![false; n + GHOSTS];
-            for v in dt.vertices() {
-                seen[v.data().id as usize] = true;
+            // Of each group of coincident generators the smallest id stays and the others are
+            // reported (as the cell pass does for near-coincident pairs), whichever one `spade`
+            // kept: a kept value and a fresh one then move the same generators apart.
+            coincident_but_smallest(points, missing);
+            if missing.is_empty() {
+                // spade merged points that are not bit-equal: report the ones it dropped.
+                let mut seen = vec![false; n + GHOSTS];
+                for v in dt.vertices() {
+                    seen[v.data().id as usize] = true;
+                }
+                missing.extend((0..n).filter(|&k| !seen[k]).map(|k| self.ext_of_int[k]));
+                missing.sort_unstable();
             }
-            missing.extend((0..n).filter(|&k| !seen[k]).map(|k| self.ext_of_int[k]));
-            missing.sort_unstable();
             return Ok(Update::Merged);
         }
         // Triangles sorted by their lowest vertex; half-edge k of a triangle is spade's k-th
@@ -674,6 +789,22 @@ mod tests {
         }
     }
 
+    /// Triangulates `before`, then repairs to `after`; checks that the repair did not rebuild,
+    /// that the mesh is consistent and that it has the edges of a fresh triangulation of
+    /// `after`. Returns the repair's stats.
+    fn repair_matches_a_fresh_one(rect: Rect, before: &[Vec2], after: &[Vec2]) -> TriangulationStats {
+        let mut t = Triangulation::default();
+        let mut missing = Vec::new();
+        t.update(before, rect, &mut missing).unwrap();
+        t.update(after, rect, &mut missing).unwrap();
+        assert!(!t.stats().rebuilt, "{:?}", t.stats());
+        check_structure(&t);
+        let mut fresh = Triangulation::default();
+        fresh.update(after, rect, &mut missing).unwrap();
+        assert_eq!(edges(&t), edges(&fresh));
+        t.stats()
+    }
+
     #[test]
     fn repair_after_small_moves_equals_a_fresh_bulk_load() {
         let rect = Rect::new(10.0, 2.0);
@@ -708,19 +839,10 @@ mod tests {
 
     #[test]
     fn a_large_jump_relocates_the_vertex_instead_of_rebuilding() {
-        let rect = Rect::new(1.0, 1.0);
-        let mut pts = vec![Vec2::new(0.2, 0.2), Vec2::new(0.8, 0.2), Vec2::new(0.5, 0.8), Vec2::new(0.5, 0.4)];
-        let mut t = Triangulation::default();
-        let mut missing = Vec::new();
-        t.update(&pts, rect, &mut missing).unwrap();
-        pts[3] = Vec2::new(0.5, 0.95); // crosses the edge between 0 … 2 and leaves its triangle
-        t.update(&pts, rect, &mut missing).unwrap();
-        assert!(!t.stats().rebuilt);
-        assert!(t.stats().relocated >= 1);
-        check_structure(&t);
-        let mut fresh = Triangulation::default();
-        fresh.update(&pts, rect, &mut missing).unwrap();
-        assert_eq!(edges(&t), edges(&fresh));
+        let pts = [Vec2::new(0.2, 0.2), Vec2::new(0.8, 0.2), Vec2::new(0.5, 0.8), Vec2::new(0.5, 0.4)];
+        let mut moved = pts;
+        moved[3] = Vec2::new(0.5, 0.95); // crosses the edge between 0 … 2 and leaves its triangle
+        assert!(repair_matches_a_fresh_one(Rect::new(1.0, 1.0), &pts, &moved).relocated >= 1);
     }
 
     #[test]
@@ -733,17 +855,36 @@ mod tests {
         for (k, p) in pts.iter_mut().take(40).enumerate() {
             *p = Vec2::new(1e-9 * (1.0 + k as f64 / 40.0), (k as f64 + 0.5) / 40.0);
         }
-        let mut t = Triangulation::default();
-        let mut missing = Vec::new();
-        t.update(&pts, rect, &mut missing).unwrap();
-        pts[7] = Vec2::new(0.37, 0.41);
-        pts[200] = Vec2::new(1.5e-9, 0.333);
-        t.update(&pts, rect, &mut missing).unwrap();
-        assert!(!t.stats().rebuilt, "{:?}", t.stats());
-        check_structure(&t);
-        let mut fresh = Triangulation::default();
-        fresh.update(&pts, rect, &mut missing).unwrap();
-        assert_eq!(edges(&t), edges(&fresh));
+        let mut moved = pts.clone();
+        moved[7] = Vec2::new(0.37, 0.41);
+        moved[200] = Vec2::new(1.5e-9, 0.333);
+        repair_matches_a_fresh_one(rect, &pts, &moved);
+    }
+
+    #[test]
+    fn a_generator_on_the_chord_of_its_neighbours_is_relocated() {
+        // Generator 1 lies on the bottom side between 0 and 2, and the segment from 3 to the
+        // bottom ghost passes left of 0: no edge of its star can be flipped geometrically
+        // (each flip would leave a flat or inverted triangle), only ears can be clipped.
+        let pts = [Vec2::new(0.2, 0.0), Vec2::new(0.5, 0.0), Vec2::new(0.9, 0.0), Vec2::new(0.1, 0.3)];
+        let mut moved = pts;
+        moved[1] = Vec2::new(0.6, 0.9);
+        assert!(repair_matches_a_fresh_one(Rect::new(1.0, 1.0), &pts, &moved).relocated >= 1);
+    }
+
+    #[test]
+    fn generators_swapping_places_along_a_side_are_relocated() {
+        // Two generators on the left side trade places (each moves onto the other's old
+        // position, so both are held), in both id orders: inserting the first one before the
+        // other one left would look like coincident generators.
+        for (a, b) in [(1, 2), (2, 1)] {
+            let mut pts = [Vec2::new(0.6, 0.5), Vec2::zeros(), Vec2::zeros(), Vec2::new(0.5, 0.1)];
+            pts[a] = Vec2::new(0.0, 0.2);
+            pts[b] = Vec2::new(0.0, 0.4);
+            let mut moved = pts;
+            moved.swap(a, b);
+            assert!(repair_matches_a_fresh_one(Rect::new(1.0, 1.0), &pts, &moved).relocated >= 2);
+        }
     }
 
     #[test]
@@ -753,6 +894,25 @@ mod tests {
         let mut t = Triangulation::default();
         let mut missing = Vec::new();
         assert!(matches!(t.update(&pts, rect, &mut missing).unwrap(), Update::Merged));
-        assert_eq!(missing.len(), 1);
+        assert_eq!(missing, [GeneratorId::new(1)]);
+    }
+
+    #[test]
+    fn of_coincident_points_all_but_the_smallest_id_are_reported() {
+        let rect = Rect::new(1.0, 1.0);
+        let corner = Vec2::zeros();
+        let pts = vec![
+            Vec2::new(0.5, 0.5),
+            Vec2::new(-0.0, 0.0),
+            corner,
+            Vec2::new(0.2, 0.7),
+            corner,
+            Vec2::new(0.5, 0.5),
+            corner,
+        ];
+        let mut t = Triangulation::default();
+        let mut missing = Vec::new();
+        assert!(matches!(t.update(&pts, rect, &mut missing).unwrap(), Update::Merged));
+        assert_eq!(missing, [2, 4, 5, 6].map(GeneratorId::new));
     }
 }

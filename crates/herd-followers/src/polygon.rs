@@ -10,9 +10,33 @@ pub(crate) fn cross(a: Vec2, b: Vec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
-/// Circumcentre of a triangle, in coordinates relative to `a` for accuracy.
+/// Circumcentre of a triangle, in coordinates relative to the corner between its two shorter
+/// sides (the most accurate choice). The corner is picked from the side lengths alone, so the
+/// result is bit for bit the same in whichever rotation the corners are given: a repaired
+/// triangulation, which may hold a triangle in another rotation than a fresh one, gives the
+/// same Voronoi vertices. That matters for thin triangles, such as a far ghost and two
+/// generators close together on a side of the rectangle: relative to the ghost, the same
+/// circumcentre would be off by a millionth of the ghost's distance.
 #[inline]
 pub(crate) fn circumcenter(a: Vec2, b: Vec2, c: Vec2) -> Vec2 {
+    // Squared lengths of the sides opposite a, b and c (the same whatever the rotation).
+    let (la, lb, lc) = ((c - b).norm_squared(), (a - c).norm_squared(), (b - a).norm_squared());
+    // The corner opposite the longest side; a tie goes to the corner first in (x, y) order.
+    let first = |p: Vec2, q: Vec2| (p.x, p.y) < (q.x, q.y);
+    let beats = |l: f64, p: Vec2, m: f64, q: Vec2| l > m || (l == m && first(p, q));
+    let (a, b, c) = if beats(la, a, lb, b) && beats(la, a, lc, c) {
+        (a, b, c)
+    } else if beats(lb, b, lc, c) {
+        (b, c, a)
+    } else {
+        (c, a, b)
+    };
+    circumcenter_from(a, b, c)
+}
+
+/// Circumcentre of a triangle, in coordinates relative to `a`.
+#[inline]
+fn circumcenter_from(a: Vec2, b: Vec2, c: Vec2) -> Vec2 {
     let (b, c) = (b - a, c - a);
     let d = 2.0 * cross(b, c);
     if d == 0.0 {
@@ -107,6 +131,24 @@ mod tests {
     use super::*;
 
     use crate::integrals::shoelace;
+
+    #[test]
+    fn a_circumcentre_does_not_depend_on_the_rotation_of_the_corners() {
+        // A far ghost and two generators 6e-8 apart on the side x = 0: the centre lies on
+        // their bisector y = 3e-8 (to rounding), from any corner first.
+        let (g, p, q) = (Vec2::new(-38.5, 0.5), Vec2::new(0.0, 0.0), Vec2::new(0.0, 6e-8));
+        let c = circumcenter(g, p, q);
+        assert_eq!(c, circumcenter(p, q, g));
+        assert_eq!(c, circumcenter(q, g, p));
+        assert!((c.y - 3e-8).abs() < 1e-20, "{c:?}");
+        // Ties of side lengths too (an equilateral and a right isosceles triangle).
+        let [a, b, c] = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.5, 0.75f64.sqrt())];
+        assert_eq!(circumcenter(a, b, c), circumcenter(b, c, a));
+        assert_eq!(circumcenter(a, b, c), circumcenter(c, a, b));
+        let [a, b, c] = [Vec2::new(0.1, 0.3), Vec2::new(0.4, 0.3), Vec2::new(0.1, 0.6)];
+        assert_eq!(circumcenter(a, b, c), circumcenter(b, c, a));
+        assert_eq!(circumcenter(a, b, c), circumcenter(c, a, b));
+    }
 
     #[test]
     fn segment_clip_and_polygon_clip_agree_on_a_simple_case() {

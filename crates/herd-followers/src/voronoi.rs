@@ -120,8 +120,13 @@ impl VoronoiCells {
 
     /// Computes cells, masses and centroids of `points` (which must lie in the closed
     /// rectangle) for `density`, and ∂C/∂p when `with_jacobian`. Coincident generators are
-    /// separated by a tiny deterministic offset first (see [`Self::generators`]). After an
-    /// error the value holds no cells (`len() == 0`) until the next successful computation.
+    /// separated by a tiny deterministic offset first (see [`Self::generators`]): of each group
+    /// of generators at one point (or closer than [`COINCIDENT_FRACTION`] of the diagonal) the
+    /// smallest id stays and each other one moves by about [`SEPARATION_FRACTION`] of the
+    /// diagonal in a direction set by its id, so each gets its own small cell. That depends
+    /// only on `points`: a value that repairs its kept triangulation and a fresh one give the
+    /// same generators and cells. After an error the value holds no cells (`len() == 0`)
+    /// until the next successful computation.
     pub fn compute(
         &mut self,
         points: &[Vec2],
