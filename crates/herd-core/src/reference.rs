@@ -31,6 +31,26 @@ impl CubicSpline {
     /// Fits the spline through `points`, parameterised by cumulative chord length.
     /// Consecutive duplicates (closer than 1e-9 m) are dropped.
     pub fn through(points: &[Vec2]) -> Result<Self, SplineError> {
+        let (u, p) = Self::knots_of(points)?;
+        let m = natural_second_derivatives(&u, &p);
+        Ok(Self { u, p, m })
+    }
+
+    /// Fits the spline through `points` with its first derivative at the first knot equal to
+    /// `start_tangent` (a unit vector: with chord-length parameters the derivative is the unit
+    /// tangent there) and a natural end. This is how a replanned reference is spliced onto
+    /// the one being followed with Γ and the direction of Γ̇ continuous (MATH.md §10.6).
+    pub fn through_with_start_tangent(points: &[Vec2], start_tangent: Vec2) -> Result<Self, SplineError> {
+        if !(start_tangent.x.is_finite() && start_tangent.y.is_finite()) {
+            return Err(SplineError::NonFinite(0));
+        }
+        let (u, p) = Self::knots_of(points)?;
+        let m = clamped_start_second_derivatives(&u, &p, start_tangent);
+        Ok(Self { u, p, m })
+    }
+
+    /// The knots without consecutive duplicates and their chord-length parameters.
+    fn knots_of(points: &[Vec2]) -> Result<(Vec<f64>, Vec<Vec2>), SplineError> {
         if let Some(i) = points.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
             return Err(SplineError::NonFinite(i));
         }
@@ -48,8 +68,7 @@ impl CubicSpline {
         for i in 1..p.len() {
             u.push(u[i - 1] + (p[i] - p[i - 1]).norm());
         }
-        let m = natural_second_derivatives(&u, &p);
-        Ok(Self { u, p, m })
+        Ok((u, p))
     }
 
     /// The knots.
@@ -132,6 +151,45 @@ fn natural_second_derivatives(u: &[f64], p: &[Vec2]) -> Vec<Vec2> {
     m
 }
 
+/// Second derivatives of the spline with S'(u_0) = `d` and a natural end (M_{n−1} = 0): the
+/// first row is 2h_0 M_0 + h_0 M_1 = 6 (Δ_0 − d), the others as for the natural spline;
+/// Thomas algorithm over M_0 … M_{n−2}.
+fn clamped_start_second_derivatives(u: &[f64], p: &[Vec2], d: Vec2) -> Vec<Vec2> {
+    let n = p.len();
+    let k = n - 1;
+    let slope = |i: usize| (p[i + 1] - p[i]) / (u[i + 1] - u[i]);
+    let mut diag = vec![0.0; k];
+    let mut upper = vec![0.0; k];
+    let mut lower = vec![0.0; k];
+    let mut rhs = vec![Vec2::zeros(); k];
+    let h0 = u[1] - u[0];
+    diag[0] = 2.0 * h0;
+    upper[0] = h0;
+    rhs[0] = 6.0 * (slope(0) - d);
+    for (i, ((dg, up), (lo, r))) in
+        diag.iter_mut().zip(upper.iter_mut()).zip(lower.iter_mut().zip(rhs.iter_mut())).enumerate().skip(1)
+    {
+        let (hp, hn) = (u[i] - u[i - 1], u[i + 1] - u[i]);
+        *lo = hp;
+        *dg = 2.0 * (hp + hn);
+        // M_{n−1} = 0: the last row has no upper term.
+        *up = if i + 1 < k { hn } else { 0.0 };
+        *r = 6.0 * (slope(i) - slope(i - 1));
+    }
+    for j in 1..k {
+        let w = lower[j] / diag[j - 1];
+        diag[j] -= w * upper[j - 1];
+        let prev = rhs[j - 1];
+        rhs[j] -= w * prev;
+    }
+    let mut m = vec![Vec2::zeros(); n];
+    m[k - 1] = rhs[k - 1] / diag[k - 1];
+    for j in (0..k - 1).rev() {
+        m[j] = (rhs[j] - upper[j] * m[j + 1]) / diag[j];
+    }
+    m
+}
+
 /// Six-point Gauss–Legendre nodes and weights on [−1, 1].
 #[allow(clippy::excessive_precision)]
 const GL6: [(f64, f64); 6] = [
@@ -174,6 +232,12 @@ impl ReferencePath {
     /// Fits the path through `points` (see [`CubicSpline::through`]).
     pub fn through(points: &[Vec2]) -> Result<Self, SplineError> {
         Ok(Self::from_spline(CubicSpline::through(points)?))
+    }
+
+    /// Fits the path through `points` leaving the first one along `start_tangent` (unit; see
+    /// [`CubicSpline::through_with_start_tangent`]).
+    pub fn through_with_start_tangent(points: &[Vec2], start_tangent: Vec2) -> Result<Self, SplineError> {
+        Ok(Self::from_spline(CubicSpline::through_with_start_tangent(points, start_tangent)?))
     }
 
     /// Re-parameterises a spline by arc length.
@@ -341,6 +405,17 @@ pub struct TrapezoidalTimeLaw {
     accel_mps2: f64,
     ramp_s: f64,
     duration_s: f64,
+    /// A profile that starts moving ([`TrapezoidalTimeLaw::with_start_speed`]).
+    start: Option<StartRamp>,
+}
+
+/// The first phase of a profile that starts at speed v₀ > 0: ṡ goes from v₀ to the cruise
+/// speed at `accel_mps2` (negative when it slows down) over `ramp_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StartRamp {
+    speed_mps: f64,
+    accel_mps2: f64,
+    ramp_s: f64,
 }
 
 /// s(t), ṡ(t), s̈(t).
@@ -366,6 +441,7 @@ impl TrapezoidalTimeLaw {
                 accel_mps2: f64::INFINITY,
                 ramp_s: 0.0,
                 duration_s: length_m / speed_mps,
+                start: None,
             };
         }
         let accel = speed_mps / ramp_time_s;
@@ -376,7 +452,54 @@ impl TrapezoidalTimeLaw {
             (speed_mps, ramp_time_s)
         };
         let duration = if cruise > 0.0 { ramp + length_m / cruise } else { 0.0 };
-        Self { length_m, cruise_mps: cruise, accel_mps2: accel, ramp_s: ramp, duration_s: duration }
+        Self { length_m, cruise_mps: cruise, accel_mps2: accel, ramp_s: ramp, duration_s: duration, start: None }
+    }
+
+    /// A profile that starts at speed `start_mps` ≥ 0 instead of at rest (a replanned
+    /// reference taking over from the one being followed, MATH.md §10.6): ṡ ramps from
+    /// `start_mps` to the cruise speed at V/t_r, cruises, and stops as [`Self::new`]'s does.
+    /// On a path too short for that the cruise speed is lowered; on one shorter than the
+    /// stopping distance v₀ t_r/(2V)·v₀ it decelerates at once, harder, to stop at the end.
+    /// `start_mps = 0` (or a ramp time of 0) is [`Self::new`].
+    pub fn with_start_speed(length_m: f64, start_mps: f64, speed_mps: f64, ramp_time_s: f64) -> Self {
+        assert!(start_mps.is_finite() && start_mps >= 0.0, "a start speed is finite and >= 0");
+        let rest = Self::new(length_m, speed_mps, ramp_time_s);
+        if start_mps == 0.0 || ramp_time_s == 0.0 || length_m == 0.0 {
+            return rest;
+        }
+        let (l, v0, a) = (length_m, start_mps, speed_mps / ramp_time_s);
+        let stop_m = v0 * v0 / (2.0 * a);
+        if l <= stop_m {
+            // Slow down from v₀ to 0 over L exactly.
+            let decel = v0 * v0 / (2.0 * l);
+            let t = v0 / decel;
+            let start = StartRamp { speed_mps: v0, accel_mps2: -decel, ramp_s: t };
+            return Self {
+                length_m: l,
+                cruise_mps: 0.0,
+                accel_mps2: decel,
+                ramp_s: 0.0,
+                duration_s: t,
+                start: Some(start),
+            };
+        }
+        let full_m = (speed_mps * speed_mps - v0 * v0).abs() / (2.0 * a) + speed_mps * speed_mps / (2.0 * a);
+        let cruise = if full_m <= l || v0 > speed_mps { speed_mps } else { ((2.0 * a * l + v0 * v0) / 2.0).sqrt() };
+        let up_accel = if cruise >= v0 { a } else { -a };
+        let up_s = (cruise - v0).abs() / a;
+        let down_s = cruise / a;
+        let up_m = 0.5 * (v0 + cruise) * up_s;
+        let down_m = 0.5 * cruise * down_s;
+        let cruise_s = ((l - up_m - down_m) / cruise).max(0.0);
+        let start = StartRamp { speed_mps: v0, accel_mps2: up_accel, ramp_s: up_s };
+        Self {
+            length_m: l,
+            cruise_mps: cruise,
+            accel_mps2: a,
+            ramp_s: down_s,
+            duration_s: up_s + cruise_s + down_s,
+            start: Some(start),
+        }
     }
 
     /// Time at which s reaches L.
@@ -391,6 +514,9 @@ impl TrapezoidalTimeLaw {
 
     /// s, ṡ, s̈ at time `t_s` (s = 0 before 0, s = L after the end).
     pub fn sample(&self, t_s: f64) -> TimeLawSample {
+        if let Some(start) = self.start {
+            return self.sample_from_speed(start, t_s);
+        }
         let (l, v, a, tr, tt) = (self.length_m, self.cruise_mps, self.accel_mps2, self.ramp_s, self.duration_s);
         if t_s <= 0.0 || l == 0.0 {
             return TimeLawSample { s_m: 0.0, speed_mps: 0.0, accel_mps2: 0.0 };
@@ -409,6 +535,25 @@ impl TrapezoidalTimeLaw {
             let rem = tt - t_s;
             TimeLawSample { s_m: l - 0.5 * a * rem * rem, speed_mps: a * rem, accel_mps2: -a }
         }
+    }
+
+    /// [`Self::sample`] of a profile that starts at speed v₀ (at t ≤ 0: s = 0, ṡ = v₀).
+    fn sample_from_speed(&self, start: StartRamp, t_s: f64) -> TimeLawSample {
+        let (l, v, a, down_s, tt) = (self.length_m, self.cruise_mps, self.accel_mps2, self.ramp_s, self.duration_s);
+        let (v0, a0, up_s) = (start.speed_mps, start.accel_mps2, start.ramp_s);
+        if t_s >= tt {
+            return TimeLawSample { s_m: l, speed_mps: 0.0, accel_mps2: 0.0 };
+        }
+        let t = t_s.max(0.0);
+        if t < up_s {
+            return TimeLawSample { s_m: v0 * t + 0.5 * a0 * t * t, speed_mps: v0 + a0 * t, accel_mps2: a0 };
+        }
+        let rem = tt - t;
+        if rem < down_s {
+            return TimeLawSample { s_m: l - 0.5 * a * rem * rem, speed_mps: a * rem, accel_mps2: -a };
+        }
+        let up_m = v0 * up_s + 0.5 * a0 * up_s * up_s;
+        TimeLawSample { s_m: up_m + v * (t - up_s), speed_mps: v, accel_mps2: 0.0 }
     }
 }
 
@@ -485,6 +630,12 @@ impl GovernedClock {
         self.delay_s
     }
 
+    /// Restarts ϑ at 0 at real time `t_s` (rate kept): the clock of a reference spliced in
+    /// at `t_s`, whose own time starts there.
+    pub fn restart_at(&mut self, t_s: f64) {
+        self.delay_s = t_s;
+    }
+
     /// Γ_gov, Γ̇_gov, Γ̈_gov and τ at real time `t_s` (`t_s` in the sample is the real time).
     pub fn sample(&self, trajectory: &ReferenceTrajectory, t_s: f64) -> ReferenceSample {
         let mut r = trajectory.sample(self.theta_s(t_s));
@@ -516,6 +667,13 @@ impl ReferenceTrajectory {
     /// Γ(t) over `path` with cruise speed `speed_mps` and ramp time `ramp_time_s`.
     pub fn new(path: ReferencePath, speed_mps: f64, ramp_time_s: f64) -> Self {
         let law = TrapezoidalTimeLaw::new(path.length(), speed_mps, ramp_time_s);
+        Self { path, law }
+    }
+
+    /// Γ(t) over `path` starting at speed `start_mps` (see
+    /// [`TrapezoidalTimeLaw::with_start_speed`]).
+    pub fn with_start_speed(path: ReferencePath, start_mps: f64, speed_mps: f64, ramp_time_s: f64) -> Self {
+        let law = TrapezoidalTimeLaw::with_start_speed(path.length(), start_mps, speed_mps, ramp_time_s);
         Self { path, law }
     }
 
@@ -686,5 +844,84 @@ mod tests {
             }
             prop_assert!((samples.last().unwrap().1 - *pts.last().unwrap()).norm() < 1e-9);
         }
+    }
+
+    proptest! {
+        /// The clamped spline leaves its first knot along the given tangent, passes through
+        /// every knot, and is C² at the interior knots with a natural end.
+        #[test]
+        fn a_spline_with_a_start_tangent_leaves_along_it(
+            ys in proptest::collection::vec(-3.0..3.0f64, 2..8),
+            angle in -3.0..3.0f64,
+        ) {
+            let pts: Vec<Vec2> = ys.iter().enumerate().map(|(i, y)| v(1.5 * i as f64, *y)).collect();
+            let d = v(angle.cos(), angle.sin());
+            let spline = CubicSpline::through_with_start_tangent(&pts, d).unwrap();
+            prop_assert!((spline.eval(0.0)[1] - d).norm() < 1e-9, "{:?} vs {d:?}", spline.eval(0.0)[1]);
+            let u = spline.knot_parameters().to_vec();
+            for (i, p) in pts.iter().enumerate() {
+                prop_assert!((spline.eval(u[i])[0] - p).norm() < 1e-9);
+            }
+            for i in 1..u.len() - 1 {
+                let (left, right) = (spline.eval_in(i - 1, u[i]), spline.eval_in(i, u[i]));
+                prop_assert!((left[1] - right[1]).norm() < 1e-7 && (left[2] - right[2]).norm() < 1e-6);
+            }
+            prop_assert!(spline.eval(spline.u_max())[2].norm() < 1e-9);
+            let path = ReferencePath::through_with_start_tangent(&pts, d).unwrap();
+            prop_assert!((path.at(0.0).tangent - d).norm() < 1e-6);
+        }
+
+        /// A profile started at speed v₀: s(0) = 0, ṡ(0) = v₀, s(T) = L with ṡ(T) = 0, ṡ ≥ 0
+        /// and continuous, s̈ bounded by the ramps, and ṡ the derivative of s (central
+        /// differences).
+        #[test]
+        fn a_profile_started_at_speed_is_continuous_and_reaches_the_end(
+            length in 0.01..60.0f64,
+            start_fraction in 0.0..1.3f64,
+            speed in 0.1..3.0f64,
+            ramp in 0.05..5.0f64,
+        ) {
+            let v0 = start_fraction * speed;
+            let law = TrapezoidalTimeLaw::with_start_speed(length, v0, speed, ramp);
+            let t_end = law.duration_s();
+            prop_assert!(t_end.is_finite() && t_end > 0.0);
+            let first = law.sample(0.0);
+            prop_assert!(first.s_m == 0.0 && (first.speed_mps - v0).abs() < 1e-12);
+            let last = law.sample(t_end);
+            prop_assert!((last.s_m - length).abs() < 1e-12 && last.speed_mps == 0.0);
+            let n = 2000;
+            let h = t_end / n as f64;
+            let bound = (speed / ramp).max(v0 * v0 / (2.0 * length)) * (1.0 + 1e-9);
+            let mut prev = law.sample(0.0);
+            for k in 1..n {
+                let t = k as f64 * h;
+                let now = law.sample(t);
+                prop_assert!(now.speed_mps >= -1e-12 && now.s_m >= prev.s_m - 1e-12);
+                prop_assert!((now.speed_mps - prev.speed_mps).abs() <= bound * h + 1e-9, "ṡ jumps at t = {t}");
+                prop_assert!(now.accel_mps2.abs() <= bound);
+                let (a, b) = (law.sample(t - 0.25 * h), law.sample(t + 0.25 * h));
+                let fd = (b.s_m - a.s_m) / (0.5 * h);
+                prop_assert!((fd - now.speed_mps).abs() <= bound * h + 1e-6, "ṡ {} vs {fd} at t = {t}", now.speed_mps);
+                prev = now;
+            }
+            prop_assert!((law.sample(t_end * (1.0 - 1e-12)).s_m - length).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn a_profile_started_at_rest_is_the_rest_profile() {
+        assert_eq!(TrapezoidalTimeLaw::with_start_speed(10.0, 0.0, 1.0, 2.0), TrapezoidalTimeLaw::new(10.0, 1.0, 2.0));
+    }
+
+    #[test]
+    fn a_restarted_clock_samples_the_new_reference_from_its_start() {
+        let path = ReferencePath::through(&[v(0.0, 0.0), v(5.0, 0.0)]).unwrap();
+        let trajectory = ReferenceTrajectory::with_start_speed(path, 0.8, 1.0, 2.0);
+        let mut clock = GovernedClock::new(ReferenceMode::Governed, 1.5);
+        clock.restart_at(3.0);
+        let r = clock.sample(&trajectory, 3.0);
+        assert_eq!(r.s_m, 0.0);
+        assert!((r.velocity - v(0.8, 0.0)).norm() < 1e-12);
+        assert!(clock.sample(&trajectory, 4.0).s_m > 0.8);
     }
 }
