@@ -37,6 +37,11 @@ pub struct PlannerConfig {
     /// of an offending spline segment) before planning fails with `PlanError::Smoothing`.
     /// Default 32.
     pub max_smoothing_iterations: usize,
+    /// What the planner knows of the world: `"full"` (default: every obstacle, planned once
+    /// before the run) or `"sensed"` (only the obstacles some leader has sensed; unknown
+    /// space is free, and the run replans when what it learns blocks the reference or the
+    /// body stalls: MATH.md §10.6). Read by the integration crate, which owns the run.
+    pub knowledge: Knowledge,
     /// `[planner.potential_field]`: the potential-field planner's parameters.
     pub potential_field: PotentialFieldConfig,
 }
@@ -53,9 +58,21 @@ impl Default for PlannerConfig {
             speed_mps: 1.0,
             ramp_time_s: 2.0,
             max_smoothing_iterations: 32,
+            knowledge: Knowledge::Full,
             potential_field: PotentialFieldConfig::default(),
         }
     }
+}
+
+/// `planner.knowledge`: which obstacles the planner may use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Knowledge {
+    /// Every obstacle of the world, known before the run.
+    #[default]
+    Full,
+    /// Only the obstacles the leaders have sensed so far; the rest of the world is assumed free.
+    Sensed,
 }
 
 /// `[planner.potential_field]`: attractive and repulsive potentials and the escape budget.

@@ -62,7 +62,7 @@ extern crate self as herd_planner;
 #[cfg(test)]
 mod test_util;
 
-pub use config::{PlannerConfig, PotentialFieldConfig};
+pub use config::{Knowledge, PlannerConfig, PotentialFieldConfig};
 pub use grid::{Cell, MAX_GRID_CELLS, OccupancyGrid, inflation_radius};
 pub use potential::{PotentialFieldPlanner, PotentialFieldRun};
 pub use registry::{PlannerConstructor, PlannerRegistry, planner_from_config};
