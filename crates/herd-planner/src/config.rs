@@ -5,7 +5,9 @@
 
 use crate::registry::PlannerRegistry;
 use herd_core::InvalidKey;
-use herd_core::error::{MAX_COORDINATE_M, Short, require_length, require_non_negative, require_positive};
+use herd_core::error::{
+    MAX_COORDINATE_M, Short, require_finite, require_length, require_non_negative, require_positive,
+};
 use serde::{Deserialize, Serialize};
 
 /// `[planner]`: which planner, its grid, the clearance, and the time law of the reference.
@@ -14,9 +16,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
-    /// Registered planner name: `potential-field | dijkstra | a-star` for the built-in
-    /// planners, or a kind added to a [`PlannerRegistry`]. Default `"potential-field"`, the planner of the paper's
-    /// simulation.
+    /// Registered planner name: `potential-field | dijkstra | a-star | rrt-star | prm` for the
+    /// built-in planners, or a kind added to a [`PlannerRegistry`]. Default `"potential-field"`,
+    /// the planner of the paper's simulation.
     pub kind: String,
     /// Grid cell size, metres. Default 0.05.
     pub resolution_m: f64,
@@ -37,6 +39,24 @@ pub struct PlannerConfig {
     /// of an offending spline segment) before planning fails with `PlanError::Smoothing`.
     /// Default 32.
     pub max_smoothing_iterations: usize,
+    /// `rrt-star` and `prm`: how many random points the planner draws (free or not) before it
+    /// gives up with [`crate::SampleBudgetExhausted`]. Default 2000; 1 to [`MAX_SAMPLES`].
+    pub max_samples: usize,
+    /// `rrt-star`: the steer length, metres — how far a new node may be from the tree node it
+    /// grows from, and how near the goal a node must be to be joined to it. Default 1.0;
+    /// > 0 and at most 10⁶ m.
+    pub step_m: f64,
+    /// `rrt-star`: how many nearest tree nodes are candidate parents of a new node and are
+    /// rewired through it; `prm`: how many nearest milestones each milestone (and the start
+    /// and goal) is joined to. Default 12; 1 to [`MAX_NEIGHBOURS`].
+    pub neighbours: usize,
+    /// `rrt-star`: the probability that a draw is the goal itself instead of a uniform point.
+    /// Default 0.05; 0 to 1.
+    pub goal_bias: f64,
+    /// The seed of the sampling planners' random stream. **Not a scenario key**: set by the
+    /// integration crate from `sim.seed` (same seed, same path); 0 when the table is parsed.
+    #[serde(skip)]
+    pub seed: u64,
     /// `[planner.potential_field]`: the potential-field planner's parameters.
     pub potential_field: PotentialFieldConfig,
 }
@@ -53,6 +73,11 @@ impl Default for PlannerConfig {
             speed_mps: 1.0,
             ramp_time_s: 2.0,
             max_smoothing_iterations: 32,
+            max_samples: 2000,
+            step_m: 1.0,
+            neighbours: 12,
+            goal_bias: 0.05,
+            seed: 0,
             potential_field: PotentialFieldConfig::default(),
         }
     }
@@ -124,6 +149,13 @@ impl PlannerConfig {
         require_count("max_smoothing_iterations", self.max_smoothing_iterations)?;
         require_positive("speed_mps", self.speed_mps)?;
         require_non_negative("ramp_time_s", self.ramp_time_s)?;
+        require_count_in("max_samples", self.max_samples, 1, MAX_SAMPLES)?;
+        require_length("step_m", self.step_m)?;
+        require_count_in("neighbours", self.neighbours, 1, MAX_NEIGHBOURS)?;
+        require_finite("goal_bias", self.goal_bias)?;
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(InvalidKey::new("goal_bias", format!("must be within [0, 1], got {}", Short(self.goal_bias))));
+        }
         self.potential_field.validate().map_err(|e| e.within("potential_field"))
     }
 }
@@ -134,6 +166,22 @@ fn require_at_most(key: &str, value: f64, max: f64) -> Result<(), InvalidKey> {
         Ok(())
     } else {
         Err(InvalidKey::new(key, format!("must be <= {} m, got {}", Short(max), Short(value))))
+    }
+}
+
+/// The largest `planner.max_samples`: the sampling planners keep every sample (a few
+/// hundred bytes each with its `neighbours` edges).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// The largest `planner.neighbours`.
+pub const MAX_NEIGHBOURS: usize = 1000;
+
+/// Fails unless `lo` ≤ `value` ≤ `hi`.
+fn require_count_in(key: &str, value: usize, lo: usize, hi: usize) -> Result<(), InvalidKey> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be within [{lo}, {hi}], got {value}")))
     }
 }
 
@@ -177,7 +225,7 @@ mod tests {
         let err = cfg.validate().unwrap_err();
         assert_eq!(err.key, "kind");
         assert!(err.message.contains("\"rrt\""), "{err}");
-        assert_eq!(err.message, "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star");
+        assert_eq!(err.message, "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star, rrt-star, prm");
         let mut registry = PlannerRegistry::builtin();
         registry.register("rrt", |_| Err(PlanError::Grid(herd_core::GridError::BadResolution { resolution_m: 0.0 })));
         assert!(cfg.validate_with(&registry).is_ok());

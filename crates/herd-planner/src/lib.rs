@@ -5,9 +5,13 @@
 //! - the `[planner]` scenario table, [`PlannerConfig`] ([`config`]);
 //! - the [`OccupancyGrid`], rasterised from the world's exact obstacle geometry with the
 //!   clearance as inflation ([`grid`]);
-//! - three [`PathPlanner`]s, chosen by `planner.kind` through a [`PlannerRegistry`]:
-//!   `potential-field` (the paper's, [`potential`]), and `dijkstra` and `a-star`, one
-//!   [`GridSearchPlanner`] with two [`Heuristic`]s ([`search`]);
+//! - five [`PathPlanner`]s, chosen by `planner.kind` through a [`PlannerRegistry`]:
+//!   - on the grid: `potential-field` (the paper's, [`potential`]), and `dijkstra` and
+//!     `a-star`, one [`GridSearchPlanner`] with two [`Heuristic`]s ([`search`]);
+//!   - sampling the exact geometry, no grid, seeded by [`PlannerConfig::seed`] (set from
+//!     `sim.seed`): `rrt-star` ([`RrtStarPlanner`], [`rrt`]) and `prm`, a probabilistic
+//!     roadmap ([`PrmPlanner`], [`prm`]), sharing their collision test, nearest-neighbour
+//!     index and path refinement ([`sampling`]);
 //! - the post-processing every planner shares: line-of-sight shortcut, C² spline fit, exact
 //!   clearance check and relaxation ([`smooth`]);
 //! - [`plan_reference`], which runs all of it and attaches the trapezoidal time law
@@ -52,7 +56,10 @@
 pub mod config;
 pub mod grid;
 pub mod potential;
+pub mod prm;
 pub mod registry;
+pub mod rrt;
+pub mod sampling;
 pub mod search;
 pub mod smooth;
 // Test fixtures: a module of the unit tests here, and included by the bench with
@@ -62,10 +69,13 @@ extern crate self as herd_planner;
 #[cfg(test)]
 mod test_util;
 
-pub use config::{PlannerConfig, PotentialFieldConfig};
+pub use config::{MAX_NEIGHBOURS, MAX_SAMPLES, PlannerConfig, PotentialFieldConfig};
 pub use grid::{Cell, MAX_GRID_CELLS, OccupancyGrid, inflation_radius};
 pub use potential::{PotentialFieldPlanner, PotentialFieldRun};
+pub use prm::PrmPlanner;
 pub use registry::{PlannerConstructor, PlannerRegistry, planner_from_config};
+pub use rrt::RrtStarPlanner;
+pub use sampling::SampleBudgetExhausted;
 pub use search::{GridPath, GridSearchPlanner, Heuristic, astar, dijkstra, shortest_path};
 pub use smooth::{CurveCheck, SmoothedPath, check_spacing_m, curve_clearance, smooth};
 
@@ -80,7 +90,8 @@ pub(crate) fn config_error(e: InvalidKey) -> PlanError {
 /// What [`plan_reference`] returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannedReference {
-    /// The planner's polyline: start, grid cell centres, goal.
+    /// The planner's polyline: start, grid cell centres (or, for a sampling planner, points
+    /// along its refined path), goal.
     pub grid_path: Vec<Vec2>,
     /// The spline knots after shortcutting and relaxation (start and goal included).
     pub waypoints: Vec<Vec2>,

@@ -22,7 +22,7 @@
 //!
 //! let mut registry = PlannerRegistry::builtin();
 //! registry.register("straight", |_cfg: &PlannerConfig| Ok(Box::new(Straight)));
-//! assert_eq!(registry.kinds(), ["potential-field", "dijkstra", "a-star", "straight"]);
+//! assert_eq!(registry.kinds(), ["potential-field", "dijkstra", "a-star", "rrt-star", "prm", "straight"]);
 //!
 //! let cfg = PlannerConfig { kind: "straight".into(), ..PlannerConfig::default() };
 //! assert!(cfg.validate().is_err()); // not a built-in kind
@@ -33,6 +33,8 @@
 use crate::config::PlannerConfig;
 use crate::config_error;
 use crate::potential::PotentialFieldPlanner;
+use crate::prm::PrmPlanner;
+use crate::rrt::RrtStarPlanner;
 use crate::search::{GridSearchPlanner, Heuristic};
 use herd_core::{InvalidKey, PathPlanner, PlanError};
 use std::fmt;
@@ -55,13 +57,15 @@ impl PlannerRegistry {
         Self { entries: Vec::new() }
     }
 
-    /// The planners of this crate: `potential-field`, `dijkstra`, `a-star`.
+    /// The planners of this crate: `potential-field`, `dijkstra`, `a-star`, `rrt-star`, `prm`.
     pub fn builtin() -> Self {
         let mut r = Self::empty();
         r.register(PotentialFieldPlanner::KIND, |c| Ok(Box::new(PotentialFieldPlanner::from_config(c)?)));
         for heuristic in [Heuristic::Zero, Heuristic::Octile] {
             r.register(heuristic.kind(), move |c| Ok(Box::new(GridSearchPlanner::from_config(c, heuristic)?)));
         }
+        r.register(RrtStarPlanner::KIND, |c| Ok(Box::new(RrtStarPlanner::from_config(c)?)));
+        r.register(PrmPlanner::KIND, |c| Ok(Box::new(PrmPlanner::from_config(c)?)));
         r
     }
 
@@ -141,7 +145,7 @@ mod tests {
     #[test]
     fn every_registered_kind_builds_a_planner_of_that_kind() {
         let registry = PlannerRegistry::default();
-        assert_eq!(registry.kinds(), vec!["potential-field", "dijkstra", "a-star"]);
+        assert_eq!(registry.kinds(), vec!["potential-field", "dijkstra", "a-star", "rrt-star", "prm"]);
         for kind in registry.kinds() {
             let cfg = PlannerConfig { kind: kind.to_owned(), ..PlannerConfig::default() };
             assert_eq!(registry.build(&cfg).unwrap().kind(), kind);
@@ -171,6 +175,6 @@ mod tests {
         let cfg = PlannerConfig { kind: "dijkstra".into(), ..PlannerConfig::default() };
         assert_eq!(registry.build(&cfg).unwrap().kind(), "a-star");
         assert!(registry.contains("dijkstra") && !registry.contains("rrt"));
-        assert_eq!(format!("{registry:?}"), r#"PlannerRegistry { kinds: ["potential-field", "dijkstra", "a-star"] }"#);
+        assert_eq!(format!("{registry:?}"), r#"PlannerRegistry { kinds: ["potential-field", "dijkstra", "a-star", "rrt-star", "prm"] }"#);
     }
 }

@@ -70,14 +70,21 @@ pub fn curve_clearance(world: &World, path: &ReferencePath, clearance_m: f64, sp
     CurveCheck { min_distance_m, violations }
 }
 
-/// Indices of the shortcut waypoints into `raw` (first and last included).
+/// Indices of the shortcut waypoints into `raw` (first and last included), keeping
+/// `clearance_m` ([`World::segment_is_clear`]).
 fn shortcut(world: &World, raw: &[Vec2], clearance_m: f64) -> Vec<usize> {
+    shortcut_by(raw, |a, b| world.segment_is_clear(a, b, clearance_m))
+}
+
+/// Indices of the shortcut waypoints into `raw` (first and last included): from each
+/// waypoint, `raw` is followed as long as the straight segment from the waypoint `is_clear`.
+pub(crate) fn shortcut_by(raw: &[Vec2], is_clear: impl Fn(Vec2, Vec2) -> bool) -> Vec<usize> {
     let n = raw.len();
     let mut idx = vec![0];
     let mut i = 0;
     while i + 1 < n {
         let mut j = i + 1;
-        while j + 1 < n && world.segment_is_clear(raw[i], raw[j + 1], clearance_m) {
+        while j + 1 < n && is_clear(raw[i], raw[j + 1]) {
             j += 1;
         }
         idx.push(j);

@@ -2,13 +2,29 @@
 //! worlds that must fail, and on random worlds.
 
 use super::*;
-use crate::test_util::{PaperCase, paper, rect, v};
+use crate::test_util::{BUNDLED, PaperCase, bundled, paper, rect, v};
 use herd_core::{Aabb2, Blocked, GridError, Obstacle, ObstacleShape, SmoothingError, SmoothingStop, Unreachable};
 use proptest::prelude::*;
 
 /// The built-in kinds.
 fn kinds() -> Vec<String> {
     PlannerRegistry::builtin().kinds().into_iter().map(str::to_owned).collect()
+}
+
+/// The built-in planners that search the occupancy grid.
+const GRID_KINDS: [&str; 3] = ["potential-field", "dijkstra", "a-star"];
+
+/// The built-in planners that sample the exact geometry.
+const SAMPLING_KINDS: [&str; 2] = ["rrt-star", "prm"];
+
+/// True for the error a sampling planner gives when its budget ran out.
+fn is_budget_error(e: &PlanError, kind: &str) -> bool {
+    match e {
+        PlanError::Planner { kind: k, source } => {
+            k == kind && source.downcast_ref::<SampleBudgetExhausted>().is_some_and(|b| b.kind == kind)
+        }
+        _ => false,
+    }
 }
 
 /// The properties every planned reference must have, checked independently of the planner's
@@ -71,10 +87,17 @@ fn small_cfg() -> PlannerConfig {
     PlannerConfig { resolution_m: 0.1, clearance_m: 0.5, ..PlannerConfig::default() }
 }
 
+/// What each grid planner says; the sampling planners, which cannot prove that no path
+/// exists, must say that their budget ran out.
 fn unreachable_cause(cfg: &PlannerConfig, world: &World, start: Vec2, goal: Vec2) -> Vec<Unreachable> {
-    kinds()
+    for kind in SAMPLING_KINDS {
+        let cfg = PlannerConfig { max_samples: 300, ..with_kind(cfg, kind) };
+        let e = plan_reference(&cfg, world, start, goal).unwrap_err();
+        assert!(is_budget_error(&e, kind), "{kind}: expected the budget error, got {e}");
+    }
+    GRID_KINDS
         .into_iter()
-        .map(|kind| match plan_reference(&with_kind(cfg, &kind), world, start, goal) {
+        .map(|kind| match plan_reference(&with_kind(cfg, kind), world, start, goal) {
             Err(PlanError::Unreachable { cause, .. }) => cause,
             other => panic!("{kind}: expected Unreachable, got {other:?}"),
         })
@@ -190,17 +213,25 @@ proptest! {
     #[test]
     fn random_world_paths_are_collision_free_and_exact_at_the_ends(
         obstacles in proptest::collection::vec(obstacle_strategy(), 1..10),
-        kind in 0usize..3,
+        kind in 0usize..5,
         sy in 1.0..7.0f64,
         gy in 1.0..7.0f64,
     ) {
         let world = World::new(Aabb2::new(v(0.0, 0.0), v(12.0, 8.0)), obstacles).unwrap();
-        let cfg = PlannerConfig { kind: kinds()[kind].clone(), resolution_m: 0.1, clearance_m: 0.4, ..PlannerConfig::default() };
+        let cfg = PlannerConfig {
+            kind: kinds()[kind].clone(),
+            resolution_m: 0.1,
+            clearance_m: 0.4,
+            max_samples: 800,
+            seed: kind as u64,
+            ..PlannerConfig::default()
+        };
         let (start, goal) = (v(1.0, sy), v(11.0, gy));
         match plan_reference(&cfg, &world, start, goal) {
             Ok(r) => assert_reference_ok(&world, &cfg, start, goal, &r),
             Err(e) => prop_assert!(
-                matches!(e, PlanError::Unreachable { .. } | PlanError::StartBlocked { .. } | PlanError::GoalBlocked { .. }),
+                matches!(e, PlanError::Unreachable { .. } | PlanError::StartBlocked { .. } | PlanError::GoalBlocked { .. })
+                    || is_budget_error(&e, &cfg.kind),
                 "unexpected error {e}"
             ),
         }
@@ -292,4 +323,114 @@ fn a_registered_planner_goes_through_the_shared_smoothing_and_time_law() {
         plan_reference_in(&registry, &astar, &world, start, goal).unwrap(),
         plan_reference(&astar, &world, start, goal).unwrap()
     );
+}
+
+// --- The sampling planners (`rrt-star`, `prm`) ---
+
+/// Length of a polyline, metres.
+fn polyline_length(path: &[Vec2]) -> f64 {
+    path.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+#[test]
+fn sampling_planners_give_the_same_path_for_the_same_seed() {
+    let PaperCase { cfg, world, start, goal } = paper();
+    for kind in SAMPLING_KINDS {
+        let plan = |seed| {
+            let cfg = PlannerConfig { seed, ..with_kind(&cfg, kind) };
+            let planner = planner_from_config(&cfg).unwrap();
+            let raw = planner.plan(&PlanningProblem { world: &world, start, goal, clearance_m: cfg.clearance_m });
+            (raw.unwrap(), plan_reference(&cfg, &world, start, goal).unwrap())
+        };
+        let (raw_a, a) = plan(1);
+        let (raw_b, b) = plan(1);
+        assert_eq!(raw_a, raw_b, "{kind}");
+        assert_eq!(a, b, "{kind}");
+        // Another seed draws other samples, so (almost surely) another polyline.
+        let (raw_c, _) = plan(2);
+        assert_ne!(raw_a, raw_c, "{kind}");
+    }
+}
+
+#[test]
+fn sampling_planner_paths_keep_the_clearance_on_the_exact_geometry() {
+    let PaperCase { cfg, world, start, goal } = paper();
+    for kind in SAMPLING_KINDS {
+        let cfg = with_kind(&cfg, kind);
+        let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        assert_reference_ok(&world, &cfg, start, goal, &r);
+        // Start and goal are far from the obstacles, so every segment keeps clearance + margin.
+        for w in r.grid_path.windows(2) {
+            let d = world.segment_distance(w[0], w[1]);
+            assert!(d >= cfg.clearance_m + cfg.margin_m, "{kind}: segment {w:?} at {d} m");
+        }
+    }
+}
+
+#[test]
+fn sampling_planners_are_within_5_percent_of_astar_on_the_bundled_scenarios() {
+    for (name, _) in BUNDLED {
+        let PaperCase { cfg, world, start, goal } = bundled(name);
+        let astar = plan_reference(&with_kind(&cfg, "a-star"), &world, start, goal)
+            .unwrap_or_else(|e| panic!("{name}: a-star: {e}"));
+        let astar_m = astar.trajectory.path().length();
+        for kind in SAMPLING_KINDS {
+            let cfg = PlannerConfig { seed: 1, ..with_kind(&cfg, kind) };
+            let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{name}: {kind}: {e}"));
+            assert_reference_ok(&world, &cfg, start, goal, &r);
+            let length_m = r.trajectory.path().length();
+            assert!(
+                length_m <= 1.05 * astar_m,
+                "{name}: {kind} {length_m:.3} m vs a-star {astar_m:.3} m ({:+.2} %)",
+                100.0 * (length_m / astar_m - 1.0)
+            );
+        }
+    }
+}
+
+/// A maze of four thin walls across a 20 m × 10 m world, each with one 1 m gap, alternately
+/// low and high: with 0.3 m clearance (and 0.03 m margin) each gap leaves a free passage of
+/// 0.34 m, a narrow passage for a sampling planner.
+fn maze() -> (World, PlannerConfig, Vec2, Vec2) {
+    let gap_m = 1.0;
+    let mut walls = Vec::new();
+    for (i, x) in [4.0, 8.0, 12.0, 16.0].into_iter().enumerate() {
+        let gap_y = if i % 2 == 0 { 2.0 } else { 8.0 };
+        let (lo, hi) = (gap_y - 0.5 * gap_m, gap_y + 0.5 * gap_m);
+        walls.push(rect(x, 0.5 * lo, 0.1, 0.5 * lo));
+        walls.push(rect(x, 0.5 * (hi + 10.0), 0.1, 0.5 * (10.0 - hi)));
+    }
+    let world = World::new(Aabb2::new(v(0.0, 0.0), v(20.0, 10.0)), walls).unwrap();
+    let cfg = PlannerConfig { clearance_m: 0.3, seed: 1, ..PlannerConfig::default() };
+    (world, cfg, v(1.0, 5.0), v(19.0, 5.0))
+}
+
+#[test]
+fn narrow_passage_maze_is_solved_within_the_sample_budget() {
+    let (world, cfg, start, goal) = maze();
+    for kind in SAMPLING_KINDS {
+        let cfg = PlannerConfig { max_samples: 20_000, ..with_kind(&cfg, kind) };
+        let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        assert_reference_ok(&world, &cfg, start, goal, &r);
+        // Through all four gaps: at least the zigzag's straight legs.
+        let zigzag = polyline_length(&[start, v(4.0, 2.0), v(8.0, 8.0), v(12.0, 2.0), v(16.0, 8.0), goal]);
+        assert!(r.trajectory.path().length() >= zigzag - 1.0, "{kind}");
+    }
+}
+
+#[test]
+fn an_exhausted_sample_budget_is_a_clear_error() {
+    let (world, cfg, start, goal) = maze();
+    for kind in SAMPLING_KINDS {
+        let cfg = PlannerConfig { max_samples: 50, ..with_kind(&cfg, kind) };
+        let e = plan_reference(&cfg, &world, start, goal).unwrap_err();
+        assert!(is_budget_error(&e, kind), "{kind}: {e}");
+        let other = if kind == "prm" { "neighbours" } else { "step_m" };
+        let message = e.to_string();
+        assert!(
+            message.starts_with(&format!("planner `{kind}` failed: no path found within planner.max_samples = 50 samples"))
+                && message.ends_with(&format!("raise planner.max_samples or planner.{other}")),
+            "{message}"
+        );
+    }
 }
