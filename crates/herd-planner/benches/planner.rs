@@ -1,5 +1,5 @@
 //! Criterion benches for layer 1: grid search on a large random grid, and the full planner
-//! pipeline on the paper-like scenario. See `benches/README.md` for how to run and read them.
+//! pipeline on the paper-like scenario for the grid and the sampling planners. See `benches/README.md` for how to run and read them.
 
 #[path = "../src/test_util.rs"]
 mod test_util;
@@ -7,7 +7,9 @@ mod test_util;
 use criterion::{Criterion, criterion_group, criterion_main};
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{PathPlanner, PlanningProblem, Vec2};
-use herd_planner::{Cell, OccupancyGrid, PlannerConfig, PotentialFieldPlanner, astar, dijkstra, plan_reference};
+use herd_planner::{
+    Cell, OccupancyGrid, PlannerConfig, PotentialFieldPlanner, astar, dijkstra, plan_reference, planner_from_config,
+};
 use rand::Rng;
 use std::hint::black_box;
 use test_util::{PaperCase, paper};
@@ -50,6 +52,16 @@ fn paper_scenario(c: &mut Criterion) {
     group.bench_function("plan_reference_astar", |b| {
         b.iter(|| plan_reference(black_box(&astar_cfg), &world, start, goal))
     });
+    // The sampling planners with the paper's table and sim.seed = 1 (the scenario's default).
+    for kind in ["rrt-star", "prm"] {
+        let cfg = PlannerConfig { kind: kind.into(), seed: 1, ..cfg.clone() };
+        let planner = planner_from_config(&cfg).expect("valid config");
+        let name = kind.replace('-', "_");
+        group.bench_function(format!("{name}_plan"), |b| b.iter(|| planner.plan(black_box(&problem))));
+        group.bench_function(format!("plan_reference_{name}"), |b| {
+            b.iter(|| plan_reference(black_box(&cfg), &world, start, goal))
+        });
+    }
     group.finish();
 }
 

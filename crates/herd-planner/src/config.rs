@@ -225,7 +225,10 @@ mod tests {
         let err = cfg.validate().unwrap_err();
         assert_eq!(err.key, "kind");
         assert!(err.message.contains("\"rrt\""), "{err}");
-        assert_eq!(err.message, "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star, rrt-star, prm");
+        assert_eq!(
+            err.message,
+            "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star, rrt-star, prm"
+        );
         let mut registry = PlannerRegistry::builtin();
         registry.register("rrt", |_| Err(PlanError::Grid(herd_core::GridError::BadResolution { resolution_m: 0.0 })));
         assert!(cfg.validate_with(&registry).is_ok());
@@ -247,5 +250,59 @@ mod tests {
         let err = cfg.validate().unwrap_err().within("planner");
         assert_eq!(err.key, "planner.potential_field.influence_m");
         assert!(err.message.contains("-1"), "{err}");
+    }
+
+    #[test]
+    fn sampling_keys_are_validated_with_their_bounds() {
+        let bad = [
+            (
+                PlannerConfig { max_samples: 0, ..PlannerConfig::default() },
+                "max_samples",
+                "must be within [1, 10000000], got 0",
+            ),
+            (PlannerConfig { max_samples: MAX_SAMPLES + 1, ..PlannerConfig::default() }, "max_samples", "got 10000001"),
+            (PlannerConfig { step_m: 0.0, ..PlannerConfig::default() }, "step_m", "must be > 0, got 0"),
+            (PlannerConfig { step_m: 2e6, ..PlannerConfig::default() }, "step_m", "got 2e6"),
+            (PlannerConfig { step_m: f64::NAN, ..PlannerConfig::default() }, "step_m", "finite"),
+            (
+                PlannerConfig { neighbours: 0, ..PlannerConfig::default() },
+                "neighbours",
+                "must be within [1, 1000], got 0",
+            ),
+            (
+                PlannerConfig { goal_bias: 1.5, ..PlannerConfig::default() },
+                "goal_bias",
+                "must be within [0, 1], got 1.5",
+            ),
+            (PlannerConfig { goal_bias: f64::INFINITY, ..PlannerConfig::default() }, "goal_bias", "finite"),
+        ];
+        for (cfg, key, message) in bad {
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.key, key);
+            assert!(err.message.contains(message), "{err}");
+        }
+        let cfg: PlannerConfig =
+            toml::from_str("kind = \"rrt-star\"\nmax_samples = 500\nstep_m = 0.5\nneighbours = 20\ngoal_bias = 0.1")
+                .unwrap();
+        assert_eq!((cfg.max_samples, cfg.step_m, cfg.neighbours, cfg.goal_bias), (500, 0.5, 20, 0.1));
+        assert!(cfg.validate().is_ok());
+    }
+
+    #[test]
+    fn the_seed_is_not_a_key_and_is_not_written() {
+        // Seeded from `sim.seed` by the integration crate, never from `[planner]`.
+        let err = toml::from_str::<PlannerConfig>("seed = 3").unwrap_err();
+        assert!(err.to_string().contains("unknown field `seed`"), "{err}");
+        let cfg = PlannerConfig { seed: 3, ..PlannerConfig::default() };
+        let text = toml::to_string(&cfg).unwrap();
+        assert!(!text.contains("seed"), "{text}");
+        // New keys follow the old ones, before the potential-field table.
+        let order: Vec<usize> =
+            ["max_smoothing_iterations", "max_samples", "step_m", "neighbours", "goal_bias", "[potential_field]"]
+                .iter()
+                .map(|k| text.find(k).unwrap_or_else(|| panic!("{k} in {text}")))
+                .collect();
+        assert!(order.windows(2).all(|w| w[0] < w[1]), "{text}");
+        assert_eq!(toml::from_str::<PlannerConfig>(&text).unwrap(), PlannerConfig::default());
     }
 }

@@ -66,14 +66,14 @@ impl Roadmap {
         let mut scratch = Vec::new();
         let nearest: Vec<Vec<NodeId>> = (0..n)
             .map(|i| {
-                let id = node(i);
+                let id = NodeId::new(i);
                 index.k_nearest(index.position(id), params.neighbours + 1, &mut scratch);
                 scratch.iter().map(|&(_, j)| j).filter(|&j| j != id).take(params.neighbours).collect()
             })
             .collect();
         let mut edges = vec![Vec::new(); n];
         for i in 0..n {
-            let a = node(i);
+            let a = NodeId::new(i);
             for &b in &nearest[i] {
                 // Test each pair once: from the smaller id, or from the only side that has it.
                 if b < a && nearest[b.index()].contains(&a) {
@@ -92,7 +92,7 @@ impl Roadmap {
 
     /// A* from node 0 to node 1: the roadmap path, or `None`.
     fn shortest_path(&self) -> Option<Vec<Vec2>> {
-        let (s, t) = (node(0), node(1));
+        let (s, t) = (NodeId::new(0), NodeId::new(1));
         let goal = self.index.position(t);
         let h = |id: NodeId| (self.index.position(id) - goal).norm();
         let n = self.index.len();
@@ -130,10 +130,6 @@ impl Roadmap {
     }
 }
 
-fn node(i: usize) -> NodeId {
-    NodeId::new(i)
-}
-
 impl PrmPlanner {
     /// The registered name.
     pub const KIND: &'static str = "prm";
@@ -154,5 +150,54 @@ impl PathPlanner for PrmPlanner {
             let roadmap = Roadmap::build(space, &self.params, problem.start, problem.goal);
             roadmap.shortest_path().ok_or(roadmap.index.len())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_util::{PaperCase, paper};
+
+    #[test]
+    fn roadmap_edges_are_free_symmetric_and_the_search_is_shortest() {
+        let PaperCase { cfg, world, start, goal } = paper();
+        let params = SamplingParams::from_config(&PlannerConfig { max_samples: 600, seed: 5, ..cfg.clone() }).unwrap();
+        let problem = PlanningProblem { world: &world, start, goal, clearance_m: cfg.clearance_m };
+        let space = FreeSpace::new(&problem, cfg.margin_m);
+        let roadmap = Roadmap::build(&space, &params, start, goal);
+        let n = roadmap.index.len();
+        assert!(n > 300);
+        for i in 0..n {
+            let a = NodeId::new(i);
+            let p = roadmap.index.position(a);
+            assert!(i < 2 || space.point_is_free(p));
+            for &(b, len) in &roadmap.edges[i] {
+                let q = roadmap.index.position(b);
+                assert!(space.segment_is_free(p, q));
+                assert_eq!(len, (q - p).norm());
+                assert_eq!(roadmap.edges[b.index()].iter().filter(|(c, _)| *c == a).count(), 1, "{i}–{b:?}");
+            }
+        }
+        // A* equals a plain Bellman–Ford relaxation on the same graph.
+        let path = roadmap.shortest_path().expect("600 samples connect the paper world");
+        let length: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        let mut dist = vec![f64::INFINITY; n];
+        dist[0] = 0.0;
+        for _ in 0..n {
+            let mut changed = false;
+            for i in 0..n {
+                for &(b, len) in &roadmap.edges[i] {
+                    if dist[i] + len < dist[b.index()] {
+                        dist[b.index()] = dist[i] + len;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        assert!((length - dist[1]).abs() < 1e-9, "{length} vs {}", dist[1]);
+        assert_eq!((path[0], path[path.len() - 1]), (start, goal));
     }
 }

@@ -175,6 +175,9 @@ mod tests {
         let cfg = PlannerConfig { kind: "dijkstra".into(), ..PlannerConfig::default() };
         assert_eq!(registry.build(&cfg).unwrap().kind(), "a-star");
         assert!(registry.contains("dijkstra") && !registry.contains("rrt"));
-        assert_eq!(format!("{registry:?}"), r#"PlannerRegistry { kinds: ["potential-field", "dijkstra", "a-star", "rrt-star", "prm"] }"#);
+        assert_eq!(
+            format!("{registry:?}"),
+            r#"PlannerRegistry { kinds: ["potential-field", "dijkstra", "a-star", "rrt-star", "prm"] }"#
+        );
     }
 }

@@ -53,11 +53,13 @@ struct Tree {
     parent: Vec<Option<NodeId>>,
     cost_m: Vec<f64>,
     children: Vec<Vec<NodeId>>,
+    /// How many times a node got a cheaper parent (a diagnostic).
+    rewirings: usize,
 }
 
 impl Tree {
     fn new(root: Vec2, index: PointIndex) -> Self {
-        let mut tree = Self { index, parent: Vec::new(), cost_m: Vec::new(), children: Vec::new() };
+        let mut tree = Self { index, parent: Vec::new(), cost_m: Vec::new(), children: Vec::new(), rewirings: 0 };
         tree.add(root, None, 0.0);
         tree
     }
@@ -85,6 +87,7 @@ impl Tree {
         }
         self.parent[node.index()] = Some(parent);
         self.children[parent.index()].push(node);
+        self.rewirings += 1;
         let delta = cost_m - self.cost(node);
         stack.clear();
         stack.push(node);
@@ -128,8 +131,21 @@ impl PathPlanner for RrtStarPlanner {
 }
 
 impl RrtStarPlanner {
-    /// Grows the tree with every draw; the cheapest path to the goal, or the tree's size.
+    /// The cheapest path start → goal link → goal in the grown tree, or the tree's size.
     fn grow(&self, space: &FreeSpace<'_>, start: Vec2, goal: Vec2) -> Result<Vec<Vec2>, usize> {
+        let (tree, goal_links) = self.grow_tree(space, start, goal);
+        let best = goal_links
+            .iter()
+            .map(|&n| (tree.cost(n) + (goal - tree.index.position(n)).norm(), n))
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (_, best) = best.ok_or(tree.index.len())?;
+        let mut path = tree.path_to(best);
+        path.push(goal);
+        Ok(path)
+    }
+
+    /// The tree after every draw, and its goal links.
+    fn grow_tree(&self, space: &FreeSpace<'_>, start: Vec2, goal: Vec2) -> (Tree, Vec<NodeId>) {
         let p = &self.params;
         let mut rng = p.rng();
         let mut tree = Tree::new(start, PointIndex::new(space.bounds(), p.max_samples));
@@ -179,13 +195,43 @@ impl RrtStarPlanner {
                 goal_links.push(new);
             }
         }
-        let best = goal_links
-            .iter()
-            .map(|&n| (tree.cost(n) + (goal - tree.index.position(n)).norm(), n))
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let (_, best) = best.ok_or(tree.index.len())?;
-        let mut path = tree.path_to(best);
-        path.push(goal);
-        Ok(path)
+        (tree, goal_links)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_util::{PaperCase, paper};
+
+    #[test]
+    fn rewired_tree_costs_are_path_lengths_along_free_edges() {
+        let PaperCase { cfg, world, start, goal } = paper();
+        let planner =
+            RrtStarPlanner::from_config(&PlannerConfig { max_samples: 1500, seed: 3, ..cfg.clone() }).unwrap();
+        let problem = PlanningProblem { world: &world, start, goal, clearance_m: cfg.clearance_m };
+        let space = FreeSpace::new(&problem, cfg.margin_m);
+        let (tree, goal_links) = planner.grow_tree(&space, start, goal);
+        assert!(tree.index.len() > 500 && !goal_links.is_empty());
+        for i in 0..tree.index.len() {
+            let n = NodeId::new(i);
+            let p = tree.index.position(n);
+            let Some(parent) = tree.parent[i] else {
+                assert_eq!((i, tree.cost(n)), (0, 0.0));
+                continue;
+            };
+            let q = tree.index.position(parent);
+            assert!(space.segment_is_free(q, p), "edge {q:?}–{p:?}");
+            assert!((tree.cost(n) - tree.cost(parent) - (p - q).norm()).abs() < 1e-9, "node {i}");
+            assert!(tree.children[parent.index()].contains(&n));
+            // The cost is the length of the path to the root (no cycles).
+            let path = tree.path_to(n);
+            let length: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            assert!((length - tree.cost(n)).abs() < 1e-9);
+        }
+        assert!(tree.rewirings > 100, "{}", tree.rewirings);
+        for n in goal_links {
+            assert!((tree.index.position(n) - goal).norm() <= cfg.step_m);
+        }
     }
 }

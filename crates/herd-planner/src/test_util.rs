@@ -51,219 +51,116 @@ pub fn paper() -> PaperCase {
     case_from(&text)
 }
 
-/// The planning problems of the bundled scenarios (`scenarios/*.toml`): their `[world]`,
-/// `[start]`, `[goal]` and `[planner]` tables, copied here so that these tests do not move
+/// The planning problems of the bundled scenarios (`scenarios/*.toml`): their `[start]`,
+/// `[goal]`, `[planner]` and `[world]` tables, copied here so that these tests do not move
 /// when a scenario file is edited for another purpose.
 pub const BUNDLED: &[(&str, &str)] = &[
     (
         "paper",
         r#"
+start = { position = [0.0, 0.0], heading_deg = 0.0 }
+goal = { position = [20.0, 0.0], radius = 0.5 }
+planner = { kind = "potential-field", resolution_m = 0.05, clearance_m = 0.8, speed_mps = 1.0 }
 [world]
 bounds = [[-6.0, -5.0], [24.0, 5.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [4.5, 0.6]
-radius = 0.8
-[[world.obstacles]]
-shape = "circle"
-center = [4.0, -3.3]
-radius = 0.7
-[[world.obstacles]]
-shape = "rectangle"
-center = [9.5, -0.9]
-half_extents = [1.2, 0.45]
-rotation_deg = 20.0
-[[world.obstacles]]
-shape = "circle"
-center = [9.8, 2.8]
-radius = 0.6
-[[world.obstacles]]
-shape = "polygon"
-points = [[14.0, 0.3], [16.0, 0.6], [15.0, 2.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [15.2, -2.6]
-radius = 0.6
-[start]
-position = [0.0, 0.0]
-heading_deg = 0.0
-[goal]
-position = [20.0, 0.0]
-radius = 0.5
-[planner]
-kind = "potential-field"
-resolution_m = 0.05
-clearance_m = 0.8
-speed_mps = 1.0
+obstacles = [
+    { shape = "circle", center = [4.5, 0.6], radius = 0.8 },
+    { shape = "circle", center = [4.0, -3.3], radius = 0.7 },
+    { shape = "rectangle", center = [9.5, -0.9], half_extents = [1.2, 0.45], rotation_deg = 20.0 },
+    { shape = "circle", center = [9.8, 2.8], radius = 0.6 },
+    { shape = "polygon", points = [[14.0, 0.3], [16.0, 0.6], [15.0, 2.0]] },
+    { shape = "circle", center = [15.2, -2.6], radius = 0.6 },
+]
 "#,
     ),
     (
         "gate",
         r#"
+start = { position = [0.0, 0.0] }
+goal = { position = [15.0, 0.0] }
+planner = { kind = "dijkstra", clearance_m = 0.6 }
 [world]
 bounds = [[-6.0, -5.0], [18.0, 5.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [8.0, 1.35]
-radius = 0.6
-[[world.obstacles]]
-shape = "circle"
-center = [8.0, -1.35]
-radius = 0.6
-[[world.obstacles]]
-shape = "rectangle"
-center = [8.0, 3.35]
-half_extents = [0.25, 1.7]
-[[world.obstacles]]
-shape = "rectangle"
-center = [8.0, -3.35]
-half_extents = [0.25, 1.7]
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [15.0, 0.0]
-[planner]
-kind = "dijkstra"
-clearance_m = 0.6
+obstacles = [
+    { shape = "circle", center = [8.0, 1.35], radius = 0.6 },
+    { shape = "circle", center = [8.0, -1.35], radius = 0.6 },
+    { shape = "rectangle", center = [8.0, 3.35], half_extents = [0.25, 1.7] },
+    { shape = "rectangle", center = [8.0, -3.35], half_extents = [0.25, 1.7] },
+]
 "#,
     ),
     (
         "slalom",
         r#"
+start = { position = [0.0, 0.0] }
+goal = { position = [23.0, 0.0] }
+planner = { kind = "potential-field" }
 [world]
 bounds = [[-6.0, -5.0], [26.0, 5.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [4.0, 0.4]
-radius = 0.6
-[[world.obstacles]]
-shape = "circle"
-center = [9.0, -0.4]
-radius = 0.6
-[[world.obstacles]]
-shape = "rectangle"
-center = [14.0, 0.5]
-half_extents = [0.5, 0.5]
-rotation_deg = 45.0
-[[world.obstacles]]
-shape = "polygon"
-points = [[18.5, -1.2], [19.8, -0.9], [19.2, 0.2]]
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [23.0, 0.0]
-[planner]
-kind = "potential-field"
+obstacles = [
+    { shape = "circle", center = [4.0, 0.4], radius = 0.6 },
+    { shape = "circle", center = [9.0, -0.4], radius = 0.6 },
+    { shape = "rectangle", center = [14.0, 0.5], half_extents = [0.5, 0.5], rotation_deg = 45.0 },
+    { shape = "polygon", points = [[18.5, -1.2], [19.8, -0.9], [19.2, 0.2]] },
+]
 "#,
     ),
-    (
-        "crowd",
-        r#"
-[world]
-bounds = [[-18.0, -9.0], [42.0, 9.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [8.0, 2.6]
-radius = 1.0
-[[world.obstacles]]
-shape = "circle"
-center = [16.0, -3.2]
-radius = 1.2
-[[world.obstacles]]
-shape = "rectangle"
-center = [24.0, 3.0]
-half_extents = [1.5, 0.6]
-rotation_deg = -15.0
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [34.0, 2.0]
-[planner]
-kind = "a-star"
-"#,
-    ),
+    ("crowd", CROWD),
     (
         "open-field",
         r#"
+start = { position = [0.0, 0.0], heading_deg = 0.0 }
+goal = { position = [16.0, 6.0], radius = 0.5 }
+planner = { kind = "a-star" }
 [world]
 bounds = [[-8.0, -6.0], [22.0, 10.0]]
-[start]
-position = [0.0, 0.0]
-heading_deg = 0.0
-[goal]
-position = [16.0, 6.0]
-radius = 0.5
-[planner]
-kind = "a-star"
 "#,
     ),
     (
         "squeeze",
         r#"
+start = { position = [0.0, 0.0] }
+goal = { position = [18.0, 0.0] }
+planner = { kind = "a-star", clearance_m = 0.45 }
 [world]
 bounds = [[-4.0, -5.0], [22.0, 5.0]]
-[[world.obstacles]]
-shape = "polygon"
-points = [[5.0, 2.4], [8.0, 0.6], [13.0, 0.6], [13.0, 1.2], [8.0, 2.4]]
-[[world.obstacles]]
-shape = "polygon"
-points = [[5.0, -2.4], [8.0, -2.4], [13.0, -1.2], [13.0, -0.6], [8.0, -0.6]]
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [18.0, 0.0]
-[planner]
-kind = "a-star"
-clearance_m = 0.45
+obstacles = [
+    { shape = "polygon", points = [[5.0, 2.4], [8.0, 0.6], [13.0, 0.6], [13.0, 1.2], [8.0, 2.4]] },
+    { shape = "polygon", points = [[5.0, -2.4], [8.0, -2.4], [13.0, -1.2], [13.0, -0.6], [8.0, -0.6]] },
+]
 "#,
     ),
     (
         "blocked",
         r#"
+start = { position = [0.0, 0.0] }
+goal = { position = [18.0, 0.0] }
+planner = { kind = "a-star", clearance_m = 0.2 }
 [world]
 bounds = [[-4.0, -5.0], [22.0, 5.0]]
-[[world.obstacles]]
-shape = "polygon"
-points = [[5.0, 2.4], [8.0, 0.3], [13.0, 0.3], [13.0, 1.2], [8.0, 2.4]]
-[[world.obstacles]]
-shape = "polygon"
-points = [[5.0, -2.4], [8.0, -2.4], [13.0, -1.2], [13.0, -0.3], [8.0, -0.3]]
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [18.0, 0.0]
-[planner]
-kind = "a-star"
-clearance_m = 0.2
+obstacles = [
+    { shape = "polygon", points = [[5.0, 2.4], [8.0, 0.3], [13.0, 0.3], [13.0, 1.2], [8.0, 2.4]] },
+    { shape = "polygon", points = [[5.0, -2.4], [8.0, -2.4], [13.0, -1.2], [13.0, -0.3], [8.0, -0.3]] },
+]
 "#,
     ),
-    (
-        "crowd-20k",
-        r#"
+    // crowd-20k differs from crowd in its follower count only.
+    ("crowd-20k", CROWD),
+];
+
+/// `scenarios/crowd.toml`'s planning problem.
+const CROWD: &str = r#"
+start = { position = [0.0, 0.0] }
+goal = { position = [34.0, 2.0] }
+planner = { kind = "a-star" }
 [world]
 bounds = [[-18.0, -9.0], [42.0, 9.0]]
-[[world.obstacles]]
-shape = "circle"
-center = [8.0, 2.6]
-radius = 1.0
-[[world.obstacles]]
-shape = "circle"
-center = [16.0, -3.2]
-radius = 1.2
-[[world.obstacles]]
-shape = "rectangle"
-center = [24.0, 3.0]
-half_extents = [1.5, 0.6]
-rotation_deg = -15.0
-[start]
-position = [0.0, 0.0]
-[goal]
-position = [34.0, 2.0]
-[planner]
-kind = "a-star"
-"#,
-    ),
-];
+obstacles = [
+    { shape = "circle", center = [8.0, 2.6], radius = 1.0 },
+    { shape = "circle", center = [16.0, -3.2], radius = 1.2 },
+    { shape = "rectangle", center = [24.0, 3.0], half_extents = [1.5, 0.6], rotation_deg = -15.0 },
+]
+"#;
 
 /// The bundled scenario `name`'s planning problem (see [`BUNDLED`]).
 pub fn bundled(name: &str) -> PaperCase {

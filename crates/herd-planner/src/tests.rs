@@ -368,20 +368,21 @@ fn sampling_planner_paths_keep_the_clearance_on_the_exact_geometry() {
 }
 
 #[test]
-fn sampling_planners_are_within_5_percent_of_astar_on_the_bundled_scenarios() {
+fn sampling_planners_are_within_5_percent_of_astar_on_the_bundled_scenarios_for_three_seeds() {
     for (name, _) in BUNDLED {
         let PaperCase { cfg, world, start, goal } = bundled(name);
         let astar = plan_reference(&with_kind(&cfg, "a-star"), &world, start, goal)
             .unwrap_or_else(|e| panic!("{name}: a-star: {e}"));
         let astar_m = astar.trajectory.path().length();
-        for kind in SAMPLING_KINDS {
-            let cfg = PlannerConfig { seed: 1, ..with_kind(&cfg, kind) };
-            let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{name}: {kind}: {e}"));
+        for (kind, seed) in SAMPLING_KINDS.into_iter().flat_map(|k| (1..=3).map(move |s| (k, s))) {
+            let cfg = PlannerConfig { seed, ..with_kind(&cfg, kind) };
+            let r = plan_reference(&cfg, &world, start, goal)
+                .unwrap_or_else(|e| panic!("{name}: {kind}, seed {seed}: {e}"));
             assert_reference_ok(&world, &cfg, start, goal, &r);
             let length_m = r.trajectory.path().length();
             assert!(
                 length_m <= 1.05 * astar_m,
-                "{name}: {kind} {length_m:.3} m vs a-star {astar_m:.3} m ({:+.2} %)",
+                "{name}: {kind}, seed {seed}: {length_m:.3} m vs a-star {astar_m:.3} m ({:+.2} %)",
                 100.0 * (length_m / astar_m - 1.0)
             );
         }
@@ -408,9 +409,10 @@ fn maze() -> (World, PlannerConfig, Vec2, Vec2) {
 #[test]
 fn narrow_passage_maze_is_solved_within_the_sample_budget() {
     let (world, cfg, start, goal) = maze();
-    for kind in SAMPLING_KINDS {
-        let cfg = PlannerConfig { max_samples: 20_000, ..with_kind(&cfg, kind) };
-        let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}: {e}"));
+    // 8 000 samples solved it for each of seeds 1 to 10 when this test was written.
+    for (kind, seed) in SAMPLING_KINDS.into_iter().flat_map(|k| (1..=3).map(move |s| (k, s))) {
+        let cfg = PlannerConfig { max_samples: 20_000, seed, ..with_kind(&cfg, kind) };
+        let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}, seed {seed}: {e}"));
         assert_reference_ok(&world, &cfg, start, goal, &r);
         // Through all four gaps: at least the zigzag's straight legs.
         let zigzag = polyline_length(&[start, v(4.0, 2.0), v(8.0, 8.0), v(12.0, 2.0), v(16.0, 8.0), goal]);
@@ -428,8 +430,9 @@ fn an_exhausted_sample_budget_is_a_clear_error() {
         let other = if kind == "prm" { "neighbours" } else { "step_m" };
         let message = e.to_string();
         assert!(
-            message.starts_with(&format!("planner `{kind}` failed: no path found within planner.max_samples = 50 samples"))
-                && message.ends_with(&format!("raise planner.max_samples or planner.{other}")),
+            message.starts_with(&format!(
+                "planner `{kind}` failed: no path found within planner.max_samples = 50 samples"
+            )) && message.ends_with(&format!("raise planner.max_samples or planner.{other}")),
             "{message}"
         );
     }
