@@ -40,7 +40,8 @@ pub struct PlannerConfig {
     /// Default 32.
     pub max_smoothing_iterations: usize,
     /// `rrt-star` and `prm`: how many random points the planner draws (free or not) before it
-    /// gives up with [`crate::SampleBudgetExhausted`]. Default 2000; 1 to [`MAX_SAMPLES`].
+    /// gives up with [`crate::SampleBudgetExhausted`]. Default 2000; 1 to [`MAX_SAMPLES`]
+    /// (10⁶).
     pub max_samples: usize,
     /// `rrt-star`: the steer length, metres — how far a new node may be from the tree node it
     /// grows from, and how near the goal a node must be to be joined to it. Default 1.0;
@@ -48,7 +49,7 @@ pub struct PlannerConfig {
     pub step_m: f64,
     /// `rrt-star`: how many nearest tree nodes are candidate parents of a new node and are
     /// rewired through it; `prm`: how many nearest milestones each milestone (and the start
-    /// and goal) is joined to. Default 12; 1 to [`MAX_NEIGHBOURS`].
+    /// and goal) is joined to. Default 12; 1 to [`MAX_NEIGHBOURS`] (64).
     pub neighbours: usize,
     /// `rrt-star`: the probability that a draw is the goal itself instead of a uniform point.
     /// Default 0.05; 0 to 1.
@@ -169,12 +170,13 @@ fn require_at_most(key: &str, value: f64, max: f64) -> Result<(), InvalidKey> {
     }
 }
 
-/// The largest `planner.max_samples`: the sampling planners keep every sample (a few
-/// hundred bytes each with its `neighbours` edges).
-pub const MAX_SAMPLES: usize = 10_000_000;
+/// The largest `planner.max_samples`. The sampling planners keep every kept sample: about
+/// 60 B each for RRT*, and for PRM 40 B plus 32 B per roadmap edge (up to `neighbours` per
+/// milestone), so at most a few GB at both limits.
+pub const MAX_SAMPLES: usize = 1_000_000;
 
 /// The largest `planner.neighbours`.
-pub const MAX_NEIGHBOURS: usize = 1000;
+pub const MAX_NEIGHBOURS: usize = 64;
 
 /// Fails unless `lo` ≤ `value` ≤ `hi`.
 fn require_count_in(key: &str, value: usize, lo: usize, hi: usize) -> Result<(), InvalidKey> {
@@ -258,16 +260,16 @@ mod tests {
             (
                 PlannerConfig { max_samples: 0, ..PlannerConfig::default() },
                 "max_samples",
-                "must be within [1, 10000000], got 0",
+                "must be within [1, 1000000], got 0",
             ),
-            (PlannerConfig { max_samples: MAX_SAMPLES + 1, ..PlannerConfig::default() }, "max_samples", "got 10000001"),
+            (PlannerConfig { max_samples: MAX_SAMPLES + 1, ..PlannerConfig::default() }, "max_samples", "got 1000001"),
             (PlannerConfig { step_m: 0.0, ..PlannerConfig::default() }, "step_m", "must be > 0, got 0"),
             (PlannerConfig { step_m: 2e6, ..PlannerConfig::default() }, "step_m", "got 2e6"),
             (PlannerConfig { step_m: f64::NAN, ..PlannerConfig::default() }, "step_m", "finite"),
             (
                 PlannerConfig { neighbours: 0, ..PlannerConfig::default() },
                 "neighbours",
-                "must be within [1, 1000], got 0",
+                "must be within [1, 64], got 0",
             ),
             (
                 PlannerConfig { goal_bias: 1.5, ..PlannerConfig::default() },

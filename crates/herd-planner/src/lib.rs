@@ -13,7 +13,7 @@
 //!     roadmap ([`PrmPlanner`], [`prm`]), sharing their collision test, nearest-neighbour
 //!     index and path refinement ([`sampling`]);
 //! - the post-processing every planner shares: line-of-sight shortcut, C² spline fit, exact
-//!   clearance check and relaxation ([`smooth`]);
+//!   clearance check and relaxation ([`smooth`](mod@smooth));
 //! - [`plan_reference`], which runs all of it and attaches the trapezoidal time law
 //!   (MATH.md §2.3), giving a [`ReferenceTrajectory`]; [`plan_reference_in`] does the same
 //!   with a caller's registry, [`plan_reference_with`] with a caller's planner object.
@@ -124,7 +124,7 @@ pub fn plan_reference_in(
     plan_reference_with(planner.as_ref(), cfg, world, start, goal)
 }
 
-/// Plans the reference with `planner` (whatever `cfg.kind` says), then [`smooth`], then the
+/// Plans the reference with `planner` (whatever `cfg.kind` says), then [`smooth()`], then the
 /// time law with `speed_mps` and `ramp_time_s`. The path starts exactly at `start` and ends
 /// exactly at `goal`, and keeps `cfg.clearance_m` from every obstacle.
 pub fn plan_reference_with(

@@ -16,12 +16,12 @@
 //! with the seed of [`crate::PlannerConfig::seed`] (set from `sim.seed`): the same seed
 //! gives the same path, bit for bit.
 //!
-//! **Post-processing** ([`refine`]). The tree or roadmap path is shortcut by line of sight,
+//! **Post-processing**. The tree or roadmap path is shortcut by line of sight,
 //! then pulled taut: each interior vertex moves towards the midpoint of its neighbours as far
 //! as both its segments stay free (bisection), which never lengthens the path; the path is
-//! shortcut again, each segment split in two, and the pull repeated ([`TAUT_LEVELS`] times).
+//! shortcut again, each segment split in two, and the pull repeated (three levels in all).
 //! Last, the segments are divided into pieces of at most `resolution_m`, so that the shared
-//! smoothing ([`crate::smooth`]) has intermediate points to put back where the spline bows
+//! smoothing ([`crate::smooth()`]) has intermediate points to put back where the spline bows
 //! into an obstacle, exactly as with a grid path.
 
 use crate::config::PlannerConfig;
@@ -32,8 +32,8 @@ use herd_core::{Aabb2, PlanError, PlanningProblem, Vec2, World};
 use rand::Rng;
 use std::sync::Arc;
 
-/// How often [`refine`] splits the segments and pulls the path taut again.
-pub const TAUT_LEVELS: usize = 3;
+/// How often the post-processing splits the segments and pulls the path taut again.
+pub(crate) const TAUT_LEVELS: usize = 3;
 /// Rounds of vertex pulling per level (fewer when no vertex moves).
 const TAUT_ROUNDS: usize = 6;
 /// Bisection steps when a vertex cannot move all the way to its neighbours' midpoint.
@@ -339,8 +339,8 @@ fn split_segments(pts: &[Vec2]) -> Vec<Vec2> {
 }
 
 /// Moves each interior vertex towards the midpoint of its neighbours as far as its two
-/// segments stay free. `|a − p| + |p − b|` is convex in `p` and smallest at the midpoint's
-/// line, so no move lengthens the path.
+/// segments stay free. `|a − p| + |p − b|` is convex in `p` and smallest on `[a, b]`, where
+/// the midpoint lies, so no move lengthens the path.
 fn pull_taut(space: &FreeSpace<'_>, pts: &mut [Vec2]) {
     for _ in 0..TAUT_ROUNDS {
         let mut moved = false;

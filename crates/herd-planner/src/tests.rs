@@ -259,6 +259,38 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn sampling_planner_paths_on_random_worlds_keep_the_clearance_exactly(
+        obstacles in proptest::collection::vec(obstacle_strategy(), 1..12),
+        prm in proptest::bool::ANY,
+        seed in 0u64..1_000_000,
+        sy in 1.0..7.0f64,
+        gy in 1.0..7.0f64,
+    ) {
+        let world = World::new(Aabb2::new(v(0.0, 0.0), v(12.0, 8.0)), obstacles).unwrap();
+        let kind = SAMPLING_KINDS[usize::from(prm)];
+        let cfg = PlannerConfig { kind: kind.into(), clearance_m: 0.3, max_samples: 600, seed, ..PlannerConfig::default() };
+        let problem = PlanningProblem { world: &world, start: v(0.5, sy), goal: v(11.5, gy), clearance_m: cfg.clearance_m };
+        match planner_from_config(&cfg).unwrap().plan(&problem) {
+            Ok(path) => {
+                prop_assert_eq!((path[0], path[path.len() - 1]), (problem.start, problem.goal));
+                for w in path.windows(2) {
+                    prop_assert!(world.bounds().contains(w[0]) && world.bounds().contains(w[1]));
+                    let d = world.segment_distance(w[0], w[1]);
+                    prop_assert!(d >= cfg.clearance_m && d > 0.0, "{:?} at {}", w, d);
+                }
+            }
+            Err(e) => prop_assert!(
+                matches!(e, PlanError::StartBlocked { .. } | PlanError::GoalBlocked { .. }) || is_budget_error(&e, kind),
+                "unexpected error {e}"
+            ),
+        }
+    }
+}
+
 #[test]
 fn smoothing_relaxation_restores_clearance_where_the_spline_bows_into_an_obstacle() {
     // Found by the random-world property test: the spline through the shortcut waypoints
