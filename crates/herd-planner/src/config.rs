@@ -40,7 +40,7 @@ pub struct PlannerConfig {
     /// Default 32.
     pub max_smoothing_iterations: usize,
     /// `rrt-star` and `prm`: how many random points the planner draws (free or not) before it
-    /// gives up with [`crate::SampleBudgetExhausted`]. Default 2000; 1 to [`MAX_SAMPLES`]
+    /// gives up with [`crate::SampleBudgetExhausted`]. Default 3000; 1 to [`MAX_SAMPLES`]
     /// (10⁶).
     pub max_samples: usize,
     /// `rrt-star`: the steer length, metres — how far a new node may be from the tree node it
@@ -49,7 +49,7 @@ pub struct PlannerConfig {
     pub step_m: f64,
     /// `rrt-star`: how many nearest tree nodes are candidate parents of a new node and are
     /// rewired through it; `prm`: how many nearest milestones each milestone (and the start
-    /// and goal) is joined to. Default 12; 1 to [`MAX_NEIGHBOURS`] (64).
+    /// and goal) is joined to. Default 30; 1 to [`MAX_NEIGHBOURS`] (64).
     pub neighbours: usize,
     /// `rrt-star`: the probability that a draw is the goal itself instead of a uniform point.
     /// Default 0.05; 0 to 1.
@@ -74,9 +74,9 @@ impl Default for PlannerConfig {
             speed_mps: 1.0,
             ramp_time_s: 2.0,
             max_smoothing_iterations: 32,
-            max_samples: 2000,
+            max_samples: 3000,
             step_m: 1.0,
-            neighbours: 12,
+            neighbours: 30,
             goal_bias: 0.05,
             seed: 0,
             potential_field: PotentialFieldConfig::default(),

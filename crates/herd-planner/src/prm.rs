@@ -51,14 +51,13 @@ struct Roadmap {
 impl Roadmap {
     /// Start (node 0), goal (node 1) and the free draws, joined as the module describes.
     fn build(space: &FreeSpace<'_>, params: &SamplingParams, start: Vec2, goal: Vec2) -> Self {
-        let mut index = PointIndex::new(space.bounds(), params.max_samples);
-        index.insert(start);
-        index.insert(goal);
+        let mut index = PointIndex::new(space.bounds(), params.max_samples, params.neighbours);
+        index.insert(space.probe(start));
+        index.insert(space.probe(goal));
         let mut rng = params.rng();
         for _ in 0..params.max_samples {
-            let p = uniform_point(&mut rng, space.bounds());
-            if space.point_is_free(p) {
-                index.insert(p);
+            if let Some(probe) = space.sample(uniform_point(&mut rng, space.bounds())) {
+                index.insert(probe);
             }
         }
         let n = index.len();
@@ -79,9 +78,9 @@ impl Roadmap {
                 if b < a && nearest[b.index()].contains(&a) {
                     continue;
                 }
-                let (pa, pb) = (index.position(a), index.position(b));
-                if space.segment_is_free(pa, pb) {
-                    let len = (pb - pa).norm();
+                let (pa, pb) = (index.probe(a), index.probe(b));
+                if space.edge_is_free(pa, pb) {
+                    let len = (pb.p - pa.p).norm();
                     edges[i].push((b, len));
                     edges[b.index()].push((a, len));
                 }
@@ -170,7 +169,7 @@ mod tests {
         for i in 0..n {
             let a = NodeId::new(i);
             let p = roadmap.index.position(a);
-            assert!(i < 2 || space.point_is_free(p));
+            assert!(i < 2 || space.sample(p).is_some());
             for &(b, len) in &roadmap.edges[i] {
                 let q = roadmap.index.position(b);
                 assert!(space.segment_is_free(p, q));

@@ -18,7 +18,7 @@
 //! path and nothing is drawn.
 
 use crate::config::PlannerConfig;
-use crate::sampling::{FreeSpace, NodeId, PointIndex, SamplingParams, plan_sampled, uniform_point};
+use crate::sampling::{FreeSpace, NodeId, PointIndex, Probe, SamplingParams, plan_sampled, uniform_point};
 use herd_core::{PathPlanner, PlanError, PlanningProblem, Vec2};
 use rand::Rng;
 
@@ -58,13 +58,13 @@ struct Tree {
 }
 
 impl Tree {
-    fn new(root: Vec2, index: PointIndex) -> Self {
+    fn new(root: Probe, index: PointIndex) -> Self {
         let mut tree = Self { index, parent: Vec::new(), cost_m: Vec::new(), children: Vec::new(), rewirings: 0 };
         tree.add(root, None, 0.0);
         tree
     }
 
-    fn add(&mut self, p: Vec2, parent: Option<NodeId>, cost_m: f64) -> NodeId {
+    fn add(&mut self, p: Probe, parent: Option<NodeId>, cost_m: f64) -> NodeId {
         let id = self.index.insert(p);
         self.parent.push(parent);
         self.cost_m.push(cost_m);
@@ -148,50 +148,51 @@ impl RrtStarPlanner {
     fn grow_tree(&self, space: &FreeSpace<'_>, start: Vec2, goal: Vec2) -> (Tree, Vec<NodeId>) {
         let p = &self.params;
         let mut rng = p.rng();
-        let mut tree = Tree::new(start, PointIndex::new(space.bounds(), p.max_samples));
+        let mut tree = Tree::new(space.probe(start), PointIndex::new(space.bounds(), p.max_samples, p.neighbours));
+        let goal_probe = space.probe(goal);
         let mut goal_links: Vec<NodeId> = Vec::new();
         let (mut near, mut candidates, mut stack) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..p.max_samples {
             let target = if rng.random::<f64>() < p.goal_bias { goal } else { uniform_point(&mut rng, space.bounds()) };
             let from = tree.index.nearest(target, &mut near).expect("the tree holds the start");
-            let from_p = tree.index.position(from);
-            let d = (target - from_p).norm();
+            let from_probe = tree.index.probe(from);
+            let d = (target - from_probe.p).norm();
             if d < 1e-9 {
                 continue;
             }
-            let new_p = if d <= p.step_m { target } else { from_p + (p.step_m / d) * (target - from_p) };
+            let new_p = if d <= p.step_m { target } else { from_probe.p + (p.step_m / d) * (target - from_probe.p) };
             if new_p == goal {
                 // The goal itself is never a tree node: `from` reaches it directly.
-                if space.segment_is_free(from_p, goal) && !goal_links.contains(&from) {
+                if space.edge_is_free(from_probe, goal_probe) && !goal_links.contains(&from) {
                     goal_links.push(from);
                 }
                 continue;
             }
-            if !(space.point_is_free(new_p) && space.segment_is_free(from_p, new_p)) {
+            let Some(new_probe) = space.sample(new_p).filter(|q| space.edge_is_free(from_probe, *q)) else {
                 continue;
-            }
+            };
             // Choose the parent: cheapest first, the first free segment wins.
             tree.index.k_nearest(new_p, p.neighbours, &mut near);
             candidates.clear();
             candidates.extend(near.iter().map(|&(d2, n)| (tree.cost(n) + d2.sqrt(), n)));
             if !candidates.iter().any(|&(_, n)| n == from) {
-                candidates.push((tree.cost(from) + (new_p - from_p).norm(), from));
+                candidates.push((tree.cost(from) + d.min(p.step_m), from));
             }
             candidates.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let (new_cost, parent) = candidates
                 .iter()
                 .copied()
-                .find(|&(_, n)| n == from || space.segment_is_free(tree.index.position(n), new_p))
+                .find(|&(_, n)| n == from || space.edge_is_free(tree.index.probe(n), new_probe))
                 .expect("`from` is a candidate and its segment is free");
-            let new = tree.add(new_p, Some(parent), new_cost);
+            let new = tree.add(new_probe, Some(parent), new_cost);
             for &(_, n) in &candidates {
-                let n_p = tree.index.position(n);
-                let via_new = new_cost + (n_p - new_p).norm();
-                if n != parent && via_new < tree.cost(n) - 1e-12 && space.segment_is_free(new_p, n_p) {
+                let n_probe = tree.index.probe(n);
+                let via_new = new_cost + (n_probe.p - new_p).norm();
+                if n != parent && via_new < tree.cost(n) - 1e-12 && space.edge_is_free(new_probe, n_probe) {
                     tree.rewire(n, new, via_new, &mut stack);
                 }
             }
-            if (goal - new_p).norm() <= p.step_m && space.segment_is_free(new_p, goal) {
+            if (goal - new_p).norm() <= p.step_m && space.edge_is_free(new_probe, goal_probe) {
                 goal_links.push(new);
             }
         }

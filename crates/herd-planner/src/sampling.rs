@@ -134,15 +134,30 @@ impl<'a> FreeSpace<'a> {
         self.world.bounds()
     }
 
-    /// True when `p` may be a sampled node: inside the bounds and `clearance_m + margin_m`
-    /// from every obstacle (and never inside one).
-    pub fn point_is_free(&self, p: Vec2) -> bool {
-        if !self.world.bounds().contains(p) {
-            return false;
+    /// `p` with its distance to the nearest obstacle (exact, 0 inside one).
+    pub fn probe(&self, p: Vec2) -> Probe {
+        Probe { p, clearance_m: self.world.distance(p) }
+    }
+
+    /// `p` as a sampled node, if it may be one: inside the bounds and `clearance_m + margin_m`
+    /// from every obstacle (and never on one).
+    pub fn sample(&self, p: Vec2) -> Option<Probe> {
+        let probe = self.probe(p);
+        let free = self.world.bounds().contains(p) && probe.clearance_m >= self.keep_m && probe.clearance_m > 0.0;
+        free.then_some(probe)
+    }
+
+    /// [`FreeSpace::segment_is_free`] for two probed points, without a segment query when
+    /// their clearances prove it: every point of `[a, b]` of length `L` is within `L/2` of an
+    /// end, so it keeps at least `(a.clearance + b.clearance − L)/2` from every obstacle.
+    pub fn edge_is_free(&self, a: Probe, b: Probe) -> bool {
+        let lower_bound_m = 0.5 * (a.clearance_m + b.clearance_m - (b.p - a.p).norm());
+        // The bound is met with room for round-off; the ends' own rules only ask for less.
+        if lower_bound_m >= self.keep_m + 1e-9 && lower_bound_m > 0.0 {
+            let bounds = self.world.bounds();
+            return bounds.contains(a.p) && bounds.contains(b.p);
         }
-        let mut free = true;
-        self.world.for_each_within(p, self.keep_m, |_| free = false);
-        free && (self.keep_m > 0.0 || !self.world.in_obstacle(p))
+        self.segment_is_free(a.p, b.p)
     }
 
     /// True when the segment `[a, b]` keeps its clearance (see the module docs).
@@ -165,6 +180,13 @@ impl<'a> FreeSpace<'a> {
         let d = self.world.segment_distance(a, b);
         d >= keep_m && d > 0.0
     }
+}
+
+/// A point and its exact distance to the nearest obstacle, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Probe {
+    pub p: Vec2,
+    pub clearance_m: f64,
 }
 
 /// Uniform draws over the world's bounds.
@@ -192,8 +214,8 @@ impl NodeId {
 
 /// Points in a uniform bucket grid over the world's bounds, for nearest-neighbour queries.
 ///
-/// The bucket size is chosen so that about two points share a bucket when the expected number
-/// of points is reached. Queries search rings of buckets outwards and stop as soon as no
+/// The bucket size is chosen from the expected number of points and of neighbours asked for
+/// (see [`PointIndex::new`]). Queries search rings of buckets outwards and stop as soon as no
 /// unvisited bucket can hold a nearer point; ties are broken by node order, so results do
 /// not depend on anything but the inserted points.
 #[derive(Clone, Debug)]
@@ -204,19 +226,31 @@ pub(crate) struct PointIndex {
     ny: usize,
     buckets: Vec<Vec<NodeId>>,
     points: Vec<Vec2>,
+    clearances_m: Vec<f64>,
 }
 
 impl PointIndex {
-    /// An empty index over `bounds` sized for about `expected` points.
-    pub fn new(bounds: Aabb2, expected: usize) -> Self {
+    /// An empty index over `bounds` sized for about `expected` points and queries for the
+    /// `k` nearest: about `k/2` points (at least 2) share a bucket, so that the `k` nearest
+    /// are mostly found in the 3 × 3 buckets around the query.
+    pub fn new(bounds: Aabb2, expected: usize, k: usize) -> Self {
         let e = bounds.extents();
         let area = e.x * e.y;
-        let bucket_m = (2.0 * area / expected.max(1) as f64).sqrt().max(1e-6 * e.x.max(e.y));
+        let per_bucket = (k as f64 / 2.0).max(2.0);
+        let bucket_m = (per_bucket * area / expected.max(1) as f64).sqrt().max(1e-6 * e.x.max(e.y));
         // At most about a million buckets whatever the bounds' shape.
         let bucket_m = bucket_m.max((area / 1e6).sqrt());
         let nx = ((e.x / bucket_m).ceil() as usize).max(1);
         let ny = ((e.y / bucket_m).ceil() as usize).max(1);
-        Self { origin: bounds.min, bucket_m, nx, ny, buckets: vec![Vec::new(); nx * ny], points: Vec::new() }
+        Self {
+            origin: bounds.min,
+            bucket_m,
+            nx,
+            ny,
+            buckets: vec![Vec::new(); nx * ny],
+            points: Vec::new(),
+            clearances_m: Vec::new(),
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -227,18 +261,23 @@ impl PointIndex {
         self.points[id.index()]
     }
 
+    pub fn probe(&self, id: NodeId) -> Probe {
+        Probe { p: self.points[id.index()], clearance_m: self.clearances_m[id.index()] }
+    }
+
     fn bucket_of(&self, p: Vec2) -> (usize, usize) {
         let fx = ((p.x - self.origin.x) / self.bucket_m).floor().clamp(0.0, (self.nx - 1) as f64);
         let fy = ((p.y - self.origin.y) / self.bucket_m).floor().clamp(0.0, (self.ny - 1) as f64);
         (fx as usize, fy as usize)
     }
 
-    /// Adds `p` and returns its id (ids count up from 0).
-    pub fn insert(&mut self, p: Vec2) -> NodeId {
+    /// Adds a probed point and returns its id (ids count up from 0).
+    pub fn insert(&mut self, probe: Probe) -> NodeId {
         let id = NodeId::new(self.points.len());
-        let (ix, iy) = self.bucket_of(p);
+        let (ix, iy) = self.bucket_of(probe.p);
         self.buckets[iy * self.nx + ix].push(id);
-        self.points.push(p);
+        self.points.push(probe.p);
+        self.clearances_m.push(probe.clearance_m);
         id
     }
 
@@ -254,34 +293,42 @@ impl PointIndex {
         if k == 0 || self.points.is_empty() {
             return;
         }
+        let order = |a: &(f64, NodeId), b: &(f64, NodeId)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         let (cx, cy) = self.bucket_of(p);
         let last_ring = self.nx.max(self.ny);
         for r in 0..=last_ring {
             self.visit_ring(cx, cy, r, |id| out.push(((self.points[id.index()] - p).norm_squared(), id)));
             if out.len() >= k {
-                out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 // Points in rings beyond `r` are more than r·bucket_m away.
                 let reach = r as f64 * self.bucket_m;
-                if out[k - 1].0 <= reach * reach {
+                let (_, kth, _) = out.select_nth_unstable_by(k - 1, order);
+                if kth.0 <= reach * reach {
                     break;
                 }
             }
         }
-        out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        out.truncate(k);
+        if out.len() > k {
+            out.select_nth_unstable_by(k - 1, order);
+            out.truncate(k);
+        }
+        out.sort_unstable_by(order);
     }
 
-    /// Calls `f` for every node in the buckets at Chebyshev distance `r` from `(cx, cy)`.
+    /// Calls `f` for every node in the buckets at Chebyshev distance `r` from `(cx, cy)`
+    /// (the ring's border only: its rows at `cy ± r` and its columns at `cx ± r`).
     fn visit_ring(&self, cx: usize, cy: usize, r: usize, mut f: impl FnMut(NodeId)) {
+        let mut bucket = |ix: usize, iy: usize| self.buckets[iy * self.nx + ix].iter().copied().for_each(&mut f);
         let (x0, x1) = (cx.saturating_sub(r), (cx + r).min(self.nx - 1));
-        let (y0, y1) = (cy.saturating_sub(r), (cy + r).min(self.ny - 1));
-        for iy in y0..=y1 {
-            let edge_row = iy + r == cy || iy == cy + r;
-            for ix in x0..=x1 {
-                if edge_row || ix + r == cx || ix == cx + r {
-                    self.buckets[iy * self.nx + ix].iter().copied().for_each(&mut f);
-                }
-            }
+        if r == 0 {
+            bucket(cx, cy);
+            return;
+        }
+        for iy in [cy.checked_sub(r), Some(cy + r).filter(|&y| y < self.ny)].into_iter().flatten() {
+            (x0..=x1).for_each(|ix| bucket(ix, iy));
+        }
+        let (y0, y1) = (cy.saturating_sub(r - 1), (cy + r - 1).min(self.ny - 1));
+        for ix in [cx.checked_sub(r), Some(cx + r).filter(|&x| x < self.nx)].into_iter().flatten() {
+            (y0..=y1).for_each(|iy| bucket(ix, iy));
         }
     }
 }
@@ -403,7 +450,7 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(ProptestConfig::with_cases(256))]
 
         #[test]
         fn bucket_grid_k_nearest_equals_brute_force(
@@ -413,10 +460,10 @@ mod tests {
             expected in 1usize..1000,
         ) {
             let bounds = Aabb2::new(v(0.0, -5.0), v(30.0, 5.0));
-            let mut index = PointIndex::new(bounds, expected);
+            let mut index = PointIndex::new(bounds, expected, k);
             let pts: Vec<Vec2> = points.iter().map(|&(x, y)| v(x, y)).collect();
             for p in &pts {
-                index.insert(*p);
+                index.insert(Probe { p: *p, clearance_m: 0.0 });
             }
             let mut out = Vec::new();
             index.k_nearest(v(q.0, q.1), k, &mut out);
@@ -456,7 +503,7 @@ mod tests {
         let problem = PlanningProblem { world: &world, start: v(8.49, 0.0), goal: v(19.0, 0.0), clearance_m: 0.5 };
         let space = FreeSpace::new(&problem, 0.03);
         // The start is 0.51 m from the disk: free for its own segments, not as a sample.
-        assert!(!space.point_is_free(problem.start));
+        assert!(space.sample(problem.start).is_none());
         assert!(space.segment_is_free(problem.start, v(8.49, -3.0)));
         assert!(!space.segment_is_free(v(8.49, -0.1), v(8.49, -3.0)));
         // Its segments keep what it has: not one that passes nearer the disk.
@@ -465,7 +512,29 @@ mod tests {
         assert!(!space.segment_is_free(v(1.0, 0.0), v(21.0, 0.0)));
         let zero = PlanningProblem { clearance_m: 0.0, ..problem };
         assert!(!FreeSpace::new(&zero, 0.0).segment_is_free(v(1.0, 1.0), v(19.0, 1.0)));
-        assert!(!FreeSpace::new(&zero, 0.0).point_is_free(v(10.0, 0.0)));
+        assert!(FreeSpace::new(&zero, 0.0).sample(v(10.0, 0.0)).is_none());
+        assert!(FreeSpace::new(&zero, 0.0).sample(v(10.0, 1.0)).is_none());
+        assert!(FreeSpace::new(&zero, 0.0).sample(v(10.0, 1.1)).is_some());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        #[test]
+        fn edge_test_by_clearances_agrees_with_the_segment_query(
+            a in (0.0..20.0f64, -5.0..5.0f64),
+            b in (0.0..20.0f64, -5.0..5.0f64),
+        ) {
+            let world = World::new(
+                Aabb2::new(v(0.0, -5.0), v(20.0, 5.0)),
+                vec![circle(10.0, 0.0, 1.0), crate::test_util::rect(4.0, 3.0, 1.0, 0.5)],
+            )
+            .unwrap();
+            let problem = PlanningProblem { world: &world, start: v(0.5, 0.0), goal: v(19.5, 0.0), clearance_m: 0.5 };
+            let space = FreeSpace::new(&problem, 0.03);
+            let (pa, pb) = (space.probe(v(a.0, a.1)), space.probe(v(b.0, b.1)));
+            prop_assert_eq!(space.edge_is_free(pa, pb), space.segment_is_free(pa.p, pb.p));
+        }
     }
 
     #[test]

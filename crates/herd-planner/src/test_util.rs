@@ -55,8 +55,28 @@ pub fn paper() -> PaperCase {
 /// `[goal]`, `[planner]` and `[world]` tables, copied here so that these tests do not move
 /// when a scenario file is edited for another purpose.
 pub const BUNDLED: &[(&str, &str)] = &[
+    // As on main since issue 11: three passages 1.6 to 1.8 m wide, closed off to the edges.
     (
         "paper",
+        r#"
+start = { position = [0.0, 0.0], heading_deg = 0.0 }
+goal = { position = [20.0, 0.0], radius = 0.5 }
+planner = { kind = "potential-field", resolution_m = 0.05, clearance_m = 0.6, speed_mps = 1.0 }
+[world]
+bounds = [[-6.0, -4.0], [24.0, 4.0]]
+obstacles = [
+    { shape = "circle", center = [5.0, 2.25], radius = 1.4 },
+    { shape = "rectangle", center = [5.0, -2.425], half_extents = [0.9, 1.575] },
+    { shape = "rectangle", center = [10.0, 2.9], half_extents = [1.0, 1.4], rotation_deg = 15.0 },
+    { shape = "circle", center = [10.0, -1.75], radius = 1.5 },
+    { shape = "polygon", points = [[13.8, 4.0], [16.2, 4.0], [15.0, 0.7]] },
+    { shape = "circle", center = [15.0, -2.5], radius = 1.4 },
+]
+"#,
+    ),
+    // The layout before issue 11 (obstacles on both sides of the straight line, open round).
+    (
+        "paper-before-issue-11",
         r#"
 start = { position = [0.0, 0.0], heading_deg = 0.0 }
 goal = { position = [20.0, 0.0], radius = 0.5 }

@@ -441,9 +441,10 @@ fn maze() -> (World, PlannerConfig, Vec2, Vec2) {
 #[test]
 fn narrow_passage_maze_is_solved_within_the_sample_budget() {
     let (world, cfg, start, goal) = maze();
-    // 8 000 samples solved it for each of seeds 1 to 10 when this test was written.
+    // 8 000 samples solved it for each of seeds 1 to 20 when this test was written (the
+    // default 3 000: 15 of 20 for rrt-star, 18 of 20 for prm).
     for (kind, seed) in SAMPLING_KINDS.into_iter().flat_map(|k| (1..=3).map(move |s| (k, s))) {
-        let cfg = PlannerConfig { max_samples: 20_000, seed, ..with_kind(&cfg, kind) };
+        let cfg = PlannerConfig { max_samples: 10_000, seed, ..with_kind(&cfg, kind) };
         let r = plan_reference(&cfg, &world, start, goal).unwrap_or_else(|e| panic!("{kind}, seed {seed}: {e}"));
         assert_reference_ok(&world, &cfg, start, goal, &r);
         // Through all four gaps: at least the zigzag's straight legs.
