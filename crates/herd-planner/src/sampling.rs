@@ -33,7 +33,7 @@ use rand::Rng;
 use std::sync::Arc;
 
 /// How often the post-processing splits the segments and pulls the path taut again.
-pub(crate) const TAUT_LEVELS: usize = 3;
+const TAUT_LEVELS: usize = 3;
 /// Rounds of vertex pulling per level (fewer when no vertex moves).
 const TAUT_ROUNDS: usize = 6;
 /// Bisection steps when a vertex cannot move all the way to its neighbours' midpoint.
