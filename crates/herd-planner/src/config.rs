@@ -5,7 +5,9 @@
 
 use crate::registry::PlannerRegistry;
 use herd_core::InvalidKey;
-use herd_core::error::{MAX_COORDINATE_M, Short, require_length, require_non_negative, require_positive};
+use herd_core::error::{
+    MAX_COORDINATE_M, Short, require_finite, require_length, require_non_negative, require_positive,
+};
 use serde::{Deserialize, Serialize};
 
 /// `[planner]`: which planner, its grid, the clearance, and the time law of the reference.
@@ -14,9 +16,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
-    /// Registered planner name: `potential-field | dijkstra | a-star` for the built-in
-    /// planners, or a kind added to a [`PlannerRegistry`]. Default `"potential-field"`, the planner of the paper's
-    /// simulation.
+    /// Registered planner name: `potential-field | dijkstra | a-star | rrt-star | prm` for the
+    /// built-in planners, or a kind added to a [`PlannerRegistry`]. Default `"potential-field"`,
+    /// the planner of the paper's simulation.
     pub kind: String,
     /// Grid cell size, metres. Default 0.05.
     pub resolution_m: f64,
@@ -37,6 +39,25 @@ pub struct PlannerConfig {
     /// of an offending spline segment) before planning fails with `PlanError::Smoothing`.
     /// Default 32.
     pub max_smoothing_iterations: usize,
+    /// `rrt-star` and `prm`: how many random points the planner draws (free or not) before it
+    /// gives up with [`crate::SampleBudgetExhausted`]. Default 3000; 1 to [`MAX_SAMPLES`]
+    /// (10⁶).
+    pub max_samples: usize,
+    /// `rrt-star`: the steer length, metres — how far a new node may be from the tree node it
+    /// grows from, and how near the goal a node must be to be joined to it. Default 1.0;
+    /// > 0 and at most 10⁶ m.
+    pub step_m: f64,
+    /// `rrt-star`: how many nearest tree nodes are candidate parents of a new node and are
+    /// rewired through it; `prm`: how many nearest milestones each milestone (and the start
+    /// and goal) is joined to. Default 30; 1 to [`MAX_NEIGHBOURS`] (64).
+    pub neighbours: usize,
+    /// `rrt-star`: the probability that a draw is the goal itself instead of a uniform point.
+    /// Default 0.05; 0 to 1.
+    pub goal_bias: f64,
+    /// The seed of the sampling planners' random stream. **Not a scenario key**: set by the
+    /// integration crate from `sim.seed` (same seed, same path); 0 when the table is parsed.
+    #[serde(skip)]
+    pub seed: u64,
     /// What the planner knows of the world: `"full"` (default: every obstacle, planned once
     /// before the run) or `"sensed"` (only the obstacles some leader has sensed; unknown
     /// space is free, and the run replans when what it learns blocks the reference or the
@@ -58,6 +79,11 @@ impl Default for PlannerConfig {
             speed_mps: 1.0,
             ramp_time_s: 2.0,
             max_smoothing_iterations: 32,
+            max_samples: 3000,
+            step_m: 1.0,
+            neighbours: 30,
+            goal_bias: 0.05,
+            seed: 0,
             knowledge: Knowledge::Full,
             potential_field: PotentialFieldConfig::default(),
         }
@@ -141,6 +167,13 @@ impl PlannerConfig {
         require_count("max_smoothing_iterations", self.max_smoothing_iterations)?;
         require_positive("speed_mps", self.speed_mps)?;
         require_non_negative("ramp_time_s", self.ramp_time_s)?;
+        require_count_in("max_samples", self.max_samples, 1, MAX_SAMPLES)?;
+        require_length("step_m", self.step_m)?;
+        require_count_in("neighbours", self.neighbours, 1, MAX_NEIGHBOURS)?;
+        require_finite("goal_bias", self.goal_bias)?;
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(InvalidKey::new("goal_bias", format!("must be within [0, 1], got {}", Short(self.goal_bias))));
+        }
         self.potential_field.validate().map_err(|e| e.within("potential_field"))
     }
 }
@@ -151,6 +184,23 @@ fn require_at_most(key: &str, value: f64, max: f64) -> Result<(), InvalidKey> {
         Ok(())
     } else {
         Err(InvalidKey::new(key, format!("must be <= {} m, got {}", Short(max), Short(value))))
+    }
+}
+
+/// The largest `planner.max_samples`. The sampling planners keep every kept sample: about
+/// 60 B each for RRT*, and for PRM 40 B plus 32 B per roadmap edge (up to `neighbours` per
+/// milestone), so at most a few GB at both limits.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// The largest `planner.neighbours`.
+pub const MAX_NEIGHBOURS: usize = 64;
+
+/// Fails unless `lo` ≤ `value` ≤ `hi`.
+fn require_count_in(key: &str, value: usize, lo: usize, hi: usize) -> Result<(), InvalidKey> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(InvalidKey::new(key, format!("must be within [{lo}, {hi}], got {value}")))
     }
 }
 
@@ -194,7 +244,10 @@ mod tests {
         let err = cfg.validate().unwrap_err();
         assert_eq!(err.key, "kind");
         assert!(err.message.contains("\"rrt\""), "{err}");
-        assert_eq!(err.message, "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star");
+        assert_eq!(
+            err.message,
+            "unknown planner kind \"rrt\"; registered kinds: potential-field, dijkstra, a-star, rrt-star, prm"
+        );
         let mut registry = PlannerRegistry::builtin();
         registry.register("rrt", |_| Err(PlanError::Grid(herd_core::GridError::BadResolution { resolution_m: 0.0 })));
         assert!(cfg.validate_with(&registry).is_ok());
@@ -216,5 +269,59 @@ mod tests {
         let err = cfg.validate().unwrap_err().within("planner");
         assert_eq!(err.key, "planner.potential_field.influence_m");
         assert!(err.message.contains("-1"), "{err}");
+    }
+
+    #[test]
+    fn sampling_keys_are_validated_with_their_bounds() {
+        let bad = [
+            (
+                PlannerConfig { max_samples: 0, ..PlannerConfig::default() },
+                "max_samples",
+                "must be within [1, 1000000], got 0",
+            ),
+            (PlannerConfig { max_samples: MAX_SAMPLES + 1, ..PlannerConfig::default() }, "max_samples", "got 1000001"),
+            (PlannerConfig { step_m: 0.0, ..PlannerConfig::default() }, "step_m", "must be > 0, got 0"),
+            (PlannerConfig { step_m: 2e6, ..PlannerConfig::default() }, "step_m", "got 2e6"),
+            (PlannerConfig { step_m: f64::NAN, ..PlannerConfig::default() }, "step_m", "finite"),
+            (
+                PlannerConfig { neighbours: 0, ..PlannerConfig::default() },
+                "neighbours",
+                "must be within [1, 64], got 0",
+            ),
+            (
+                PlannerConfig { goal_bias: 1.5, ..PlannerConfig::default() },
+                "goal_bias",
+                "must be within [0, 1], got 1.5",
+            ),
+            (PlannerConfig { goal_bias: f64::INFINITY, ..PlannerConfig::default() }, "goal_bias", "finite"),
+        ];
+        for (cfg, key, message) in bad {
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.key, key);
+            assert!(err.message.contains(message), "{err}");
+        }
+        let cfg: PlannerConfig =
+            toml::from_str("kind = \"rrt-star\"\nmax_samples = 500\nstep_m = 0.5\nneighbours = 20\ngoal_bias = 0.1")
+                .unwrap();
+        assert_eq!((cfg.max_samples, cfg.step_m, cfg.neighbours, cfg.goal_bias), (500, 0.5, 20, 0.1));
+        assert!(cfg.validate().is_ok());
+    }
+
+    #[test]
+    fn the_seed_is_not_a_key_and_is_not_written() {
+        // Seeded from `sim.seed` by the integration crate, never from `[planner]`.
+        let err = toml::from_str::<PlannerConfig>("seed = 3").unwrap_err();
+        assert!(err.to_string().contains("unknown field `seed`"), "{err}");
+        let cfg = PlannerConfig { seed: 3, ..PlannerConfig::default() };
+        let text = toml::to_string(&cfg).unwrap();
+        assert!(!text.contains("seed"), "{text}");
+        // New keys follow the old ones, before the potential-field table.
+        let order: Vec<usize> =
+            ["max_smoothing_iterations", "max_samples", "step_m", "neighbours", "goal_bias", "[potential_field]"]
+                .iter()
+                .map(|k| text.find(k).unwrap_or_else(|| panic!("{k} in {text}")))
+                .collect();
+        assert!(order.windows(2).all(|w| w[0] < w[1]), "{text}");
+        assert_eq!(toml::from_str::<PlannerConfig>(&text).unwrap(), PlannerConfig::default());
     }
 }

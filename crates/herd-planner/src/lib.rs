@@ -5,11 +5,15 @@
 //! - the `[planner]` scenario table, [`PlannerConfig`] ([`config`]);
 //! - the [`OccupancyGrid`], rasterised from the world's exact obstacle geometry with the
 //!   clearance as inflation ([`grid`]);
-//! - three [`PathPlanner`]s, chosen by `planner.kind` through a [`PlannerRegistry`]:
-//!   `potential-field` (the paper's, [`potential`]), and `dijkstra` and `a-star`, one
-//!   [`GridSearchPlanner`] with two [`Heuristic`]s ([`search`]);
+//! - five [`PathPlanner`]s, chosen by `planner.kind` through a [`PlannerRegistry`]:
+//!   - on the grid: `potential-field` (the paper's, [`potential`]), and `dijkstra` and
+//!     `a-star`, one [`GridSearchPlanner`] with two [`Heuristic`]s ([`search`]);
+//!   - sampling the exact geometry, no grid, seeded by [`PlannerConfig::seed`] (set from
+//!     `sim.seed`): `rrt-star` ([`RrtStarPlanner`], [`rrt`]) and `prm`, a probabilistic
+//!     roadmap ([`PrmPlanner`], [`prm`]), sharing their collision test, nearest-neighbour
+//!     index and path refinement ([`sampling`]);
 //! - the post-processing every planner shares: line-of-sight shortcut, C² spline fit, exact
-//!   clearance check and relaxation ([`smooth`]);
+//!   clearance check and relaxation ([`smooth`](mod@smooth));
 //! - [`plan_reference`], which runs all of it and attaches the trapezoidal time law
 //!   (MATH.md §2.3), giving a [`ReferenceTrajectory`]; [`plan_reference_in`] does the same
 //!   with a caller's registry, [`plan_reference_with`] with a caller's planner object.
@@ -52,7 +56,10 @@
 pub mod config;
 pub mod grid;
 pub mod potential;
+pub mod prm;
 pub mod registry;
+pub mod rrt;
+pub mod sampling;
 pub mod search;
 pub mod smooth;
 // Test fixtures: a module of the unit tests here, and included by the bench with
@@ -62,10 +69,13 @@ extern crate self as herd_planner;
 #[cfg(test)]
 mod test_util;
 
-pub use config::{Knowledge, PlannerConfig, PotentialFieldConfig};
+pub use config::{Knowledge, MAX_NEIGHBOURS, MAX_SAMPLES, PlannerConfig, PotentialFieldConfig};
 pub use grid::{Cell, MAX_GRID_CELLS, OccupancyGrid, inflation_radius};
 pub use potential::{PotentialFieldPlanner, PotentialFieldRun};
+pub use prm::PrmPlanner;
 pub use registry::{PlannerConstructor, PlannerRegistry, planner_from_config};
+pub use rrt::RrtStarPlanner;
+pub use sampling::SampleBudgetExhausted;
 pub use search::{GridPath, GridSearchPlanner, Heuristic, astar, dijkstra, shortest_path};
 pub use smooth::{CurveCheck, SmoothedPath, check_spacing_m, curve_clearance, smooth};
 
@@ -80,7 +90,8 @@ pub(crate) fn config_error(e: InvalidKey) -> PlanError {
 /// What [`plan_reference`] returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannedReference {
-    /// The planner's polyline: start, grid cell centres, goal.
+    /// The planner's polyline: start, grid cell centres (or, for a sampling planner, points
+    /// along its refined path), goal.
     pub grid_path: Vec<Vec2>,
     /// The spline knots after shortcutting and relaxation (start and goal included).
     pub waypoints: Vec<Vec2>,
@@ -113,7 +124,7 @@ pub fn plan_reference_in(
     plan_reference_with(planner.as_ref(), cfg, world, start, goal)
 }
 
-/// Plans the reference with `planner` (whatever `cfg.kind` says), then [`smooth`], then the
+/// Plans the reference with `planner` (whatever `cfg.kind` says), then [`smooth()`], then the
 /// time law with `speed_mps` and `ramp_time_s`. The path starts exactly at `start` and ends
 /// exactly at `goal`, and keeps `cfg.clearance_m` from every obstacle.
 pub fn plan_reference_with(
