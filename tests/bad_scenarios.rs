@@ -25,7 +25,7 @@ const CASES: &[(&str, &[&str])] = &[
         &["start_in_obstacle.toml:8:1", "key `start.position`", "inside obstacle world.obstacles[0]"],
     ),
     ("goal_outside_bounds.toml", &["goal_outside_bounds.toml:10:1", "key `goal.position`", "outside the world bounds"]),
-    ("unknown_planner.toml", &["unknown_planner.toml:12:1", "key `planner.kind`", "rrt-star"]),
+    ("unknown_planner.toml", &["unknown_planner.toml:12:1", "key `planner.kind`", "rrt-connect"]),
     ("odd_leaders.toml", &["odd_leaders.toml:12:1", "key `leaders.count`", "7"]),
     ("unknown_law.toml", &["unknown_law.toml:12:", "key `followers.law`", "magic"]),
     ("every_not_multiple.toml", &["every_not_multiple.toml:12:1", "key `output.every_s`", "multiple of sim.dt_s"]),

@@ -283,6 +283,11 @@ const SCENARIO_KEYS: &[&str] = &[
     "planner.speed_mps",
     "planner.ramp_time_s",
     "planner.max_smoothing_iterations",
+    "planner.max_samples",
+    "planner.step_m",
+    "planner.neighbours",
+    "planner.goal_bias",
+    "planner.knowledge",
     "planner.potential_field.attractive_gain",
     "planner.potential_field.repulsive_gain",
     "planner.potential_field.influence_m",
@@ -351,6 +356,10 @@ const NUMBER_KEYS: &[(&str, f64, bool)] = &[
     ("planner.speed_mps", 1.0, false),
     ("planner.ramp_time_s", 2.0, false),
     ("planner.max_smoothing_iterations", 32.0, true),
+    ("planner.max_samples", 3000.0, true),
+    ("planner.step_m", 1.0, false),
+    ("planner.neighbours", 30.0, true),
+    ("planner.goal_bias", 0.05, false),
     ("planner.potential_field.attractive_gain", 1.0, false),
     ("planner.potential_field.repulsive_gain", 0.02, false),
     ("planner.potential_field.influence_m", 1.0, false),
@@ -390,7 +399,8 @@ const NUMBER_KEYS: &[(&str, f64, bool)] = &[
 
 /// The keys that take a name, with every valid name.
 const CHOICE_KEYS: &[(&str, &[&str])] = &[
-    ("planner.kind", &["potential-field", "dijkstra", "a-star"]),
+    ("planner.kind", &["potential-field", "dijkstra", "a-star", "rrt-star", "prm"]),
+    ("planner.knowledge", &["full", "sensed"]),
     ("leaders.damper", &["isotropic", "axial"]),
     ("leaders.integrator", &["semi-implicit-euler", "rk4"]),
     ("followers.init", &["random-in-domain", "grid", "explicit"]),

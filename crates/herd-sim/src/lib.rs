@@ -45,6 +45,7 @@ pub mod format;
 pub mod keypath;
 pub mod memory;
 pub mod metrics;
+pub mod online;
 pub mod outcome;
 pub mod output;
 pub mod plan;

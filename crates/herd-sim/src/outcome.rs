@@ -92,6 +92,13 @@ pub enum StallCause {
     },
     /// Nothing obvious: the body does not follow the reference.
     NotFollowing,
+    /// Planning online: replanning on what is known found no path to the goal.
+    NoPath {
+        /// How many obstacles were known.
+        known: usize,
+        /// The planner's error.
+        message: String,
+    },
 }
 
 /// What was inside an obstacle.
@@ -264,6 +271,9 @@ impl fmt::Display for Stall {
                 write!(f, "the leaders are held at obstacle world.obstacles[{obstacle}] (clearance {clearance_m:.3} m)")
             }
             StallCause::NotFollowing => f.write_str("the body does not follow the reference"),
+            StallCause::NoPath { known, message } => {
+                write!(f, "replanning on the {known} obstacles known found no path to the goal: {message}")
+            }
         }
     }
 }

@@ -2,11 +2,12 @@
 //! (or a caller's), write `path.csv`, and `herd plan` (`path.csv` and `path.svg` alone).
 
 use crate::format::shortest;
+use crate::online::KnownWorld;
 use crate::output::{FolderLock, ensure_dir, write_atomic, write_atomic_with};
 use crate::sink::names;
 use crate::{LoadedScenario, SimError};
 use herd_core::{GridError, InvalidKey, PathPlanner, PlanError, ReferencePath};
-use herd_planner::PlannerRegistry;
+use herd_planner::{Knowledge, PlannerRegistry};
 use herd_planner::{PlannedReference, plan_reference_in, plan_reference_with};
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -16,12 +17,44 @@ pub const PATH_CSV_SPACING_M: f64 = 0.05;
 
 /// Plans the scenario's reference path: with `planner` when given, else with the planner
 /// `planners` has under `planner.kind`; then the shared shortcut, smoothing and time law.
+/// With `planner.knowledge = "sensed"` it plans on what the leaders sense at the start
+/// ([`initial_knowledge`]).
 pub fn plan(
     scenario: &LoadedScenario,
     planner: Option<&dyn PathPlanner>,
     planners: &PlannerRegistry,
 ) -> Result<PlannedReference, SimError> {
-    let (cfg, world, start, goal) = (&scenario.config.planner, &scenario.world, scenario.start.position, scenario.goal);
+    match initial_knowledge(scenario, &scenario.world) {
+        Some(known) => plan_in(scenario, known.world(), scenario.start.position, planner, planners),
+        None => plan_in(scenario, &scenario.world, scenario.start.position, planner, planners),
+    }
+}
+
+/// With `planner.knowledge = "sensed"`: the obstacles of `world` that the leaders, at rest at
+/// the start, sense (within `leaders.sensing_range_m`); `None` with full knowledge.
+pub fn initial_knowledge(scenario: &LoadedScenario, world: &herd_core::World) -> Option<KnownWorld> {
+    let cfg = &scenario.config;
+    if cfg.planner.knowledge != Knowledge::Sensed {
+        return None;
+    }
+    let start = scenario.start;
+    let leaders =
+        herd_core::ladder_rest_positions(cfg.leaders.count, start.position, start.heading_rad, cfg.leaders.spacing_m);
+    Some(KnownWorld::sensed_from(world, cfg.leaders.sensing_range_m, &leaders))
+}
+
+/// [`plan`] in `world` (the scenario's, or the part of it known so far) from `start` to the
+/// scenario's goal. The sampling planners are seeded from `sim.seed`.
+pub fn plan_in(
+    scenario: &LoadedScenario,
+    world: &herd_core::World,
+    start: herd_core::Vec2,
+    planner: Option<&dyn PathPlanner>,
+    planners: &PlannerRegistry,
+) -> Result<PlannedReference, SimError> {
+    let mut cfg = scenario.config.planner.clone();
+    cfg.seed = scenario.config.sim.seed;
+    let (cfg, goal) = (&cfg, scenario.goal);
     let planned = match planner {
         Some(p) => plan_reference_with(p, cfg, world, start, goal),
         None => plan_reference_in(planners, cfg, world, start, goal),

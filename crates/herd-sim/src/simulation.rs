@@ -28,13 +28,14 @@
 
 use crate::memory::{MemoryEstimate, memory_budget};
 use crate::metrics::{MetricsRow, MetricsTally};
+use crate::online::{KnownWorld, PlanReason, PlanVersion, blocking, path_clearance_m, splice};
 use crate::outcome::{Collider, Collision, Stall, StallCause};
 use crate::outcome::{Divergence, Outcome};
 use crate::output::{FolderLock, clear_run_outputs, ensure_dir, write_atomic};
-use crate::plan::plan;
+use crate::plan::{initial_knowledge, plan_in};
 use crate::registry::Registries;
 use crate::run::{RunMode, RunObserver, RunReport};
-use crate::scenario::OnCollision;
+use crate::scenario::{OnCollision, TimeLimit};
 use crate::sink::{FollowerFrame, Frame, RunEnd, RunStart, Sink, names, standard_sinks};
 use crate::summary::RunSummary;
 use crate::world::{StaticWorld, WorldModel};
@@ -44,7 +45,7 @@ use herd_core::{GovernedClock, ReferenceMode};
 use herd_core::{InvalidKey, LeaderDomain, Mesh, PathPlanner, ReferenceSample, ReferenceTrajectory, Vec2, World};
 use herd_followers::{Coverage, CoverageLaw, FollowerError, FollowerLocation, FollowerModel, SingleIntegrator};
 use herd_leaders::{LeaderError, LeaderNetwork};
-use herd_planner::PlannedReference;
+use herd_planner::{PlannedReference, PlannerRegistry};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -167,14 +168,18 @@ impl SimulationBuilder {
         let budget = memory_budget()?;
         let fixed_t_max = scenario.config.sim.t_max_s.fixed();
         MemoryEstimate::for_run(&scenario, mode, outputs, fixed_t_max).check(budget).map_err(SimError::Invalid)?;
-        let planned = plan(&scenario, planner.as_deref(), &registries.planners)?;
+        let world = world.unwrap_or_else(|| Box::new(StaticWorld(scenario.world.clone())));
+        let known = initial_knowledge(&scenario, world.world());
+        let plan_world = known.as_ref().map_or(&scenario.world, KnownWorld::world);
+        let planned =
+            plan_in(&scenario, plan_world, scenario.start.position, planner.as_deref(), &registries.planners)?;
         // `sim.t_max_s = "auto"` is known now: check it as a fixed one would have been.
         let t_max_s = scenario.config.sim.t_max_s.seconds_for(planned.trajectory.duration_s());
         if fixed_t_max.is_none() {
-            scenario.config.sim.check_steps(t_max_s).map_err(|e| SimError::Invalid(e.within("sim")))?;
-            MemoryEstimate::for_run(&scenario, mode, outputs, Some(t_max_s))
-                .check(budget)
-                .map_err(SimError::Invalid)?;
+            // Planning online, replans may extend an "auto" limit up to twice this one.
+            let most_s = if known.is_some() { 2.0 * t_max_s } else { t_max_s };
+            scenario.config.sim.check_steps(most_s).map_err(|e| SimError::Invalid(e.within("sim")))?;
+            MemoryEstimate::for_run(&scenario, mode, outputs, Some(most_s)).check(budget).map_err(SimError::Invalid)?;
         }
         if let Some(p) = &planner {
             scenario.config.planner.kind = p.kind().to_owned();
@@ -209,15 +214,35 @@ impl SimulationBuilder {
             sinks = standard_sinks(&scenario, mode, dir);
         }
         sinks.extend(extra);
-        let world = world.unwrap_or_else(|| Box::new(StaticWorld(scenario.world.clone())));
         let max_steps = (t_max_s / dt_s - 1e-9).ceil().max(1.0) as u64;
         let clock = GovernedClock::new(cfg.leaders.reference, cfg.leaders.reference_lag_m);
         let record_every = to_steps(cfg.output.every_s, dt_s);
         let update_every = to_steps(cfg.followers.update_period_s, dt_s);
         let tally = MetricsTally::new(network.monitor());
+        let plans = vec![PlanVersion {
+            version: 0,
+            t_s: 0.0,
+            head: scenario.start.position,
+            reason: PlanReason::Initial,
+            trajectory: planned.trajectory.clone(),
+            followed_m: planned.trajectory.path().length(),
+            min_clearance_m: planned.min_clearance_m,
+        }];
+        let online = known.map(|known| Online {
+            known_at_plan: known.count(),
+            known,
+            planner,
+            planners: registries.planners,
+            found: Vec::new(),
+            // A replan may extend an "auto" limit, up to twice the first one (the memory
+            // estimate allowed for that much recording).
+            t_max_cap_s: 2.0 * t_max_s,
+        });
         let mut sim = Simulation {
             scenario,
             planned,
+            plans,
+            online,
             mode,
             world,
             network,
@@ -274,7 +299,12 @@ impl SimulationBuilder {
 /// the sinks and writes `summary.json`.
 pub struct Simulation {
     scenario: LoadedScenario,
+    /// The version of the reference being followed (the last of `plans`).
     planned: PlannedReference,
+    /// Every version of the reference so far (one without replanning).
+    plans: Vec<PlanVersion>,
+    /// Planning online (`planner.knowledge = "sensed"`).
+    online: Option<Online>,
     mode: RunMode,
     world: Box<dyn WorldModel>,
     network: LeaderNetwork,
@@ -305,6 +335,20 @@ pub struct Simulation {
     collisions: Option<(Collision, f64, u64)>,
     /// The head's arc length along the path at the last recorded time (of its nearest point).
     head_sigma_m: f64,
+}
+
+/// What a run planning online keeps (`planner.knowledge = "sensed"`, MATH.md §10.6).
+struct Online {
+    known: KnownWorld,
+    /// How many obstacles were known when the current version was planned.
+    known_at_plan: usize,
+    /// The caller's planner, if one was given, else `planners` by `planner.kind`.
+    planner: Option<Box<dyn PathPlanner>>,
+    planners: PlannerRegistry,
+    /// Obstacles found at this step (scratch).
+    found: Vec<usize>,
+    /// The most an `"auto"` time limit may grow to, seconds.
+    t_max_cap_s: f64,
 }
 
 /// The best progress of the head along the path and since when it has not improved.
@@ -482,6 +526,12 @@ impl Simulation {
             self.outcome = Some(Outcome::Diverged(d));
             return Ok(true);
         }
+        if self.online.is_some()
+            && let Some(end) = self.sense(t_s)
+        {
+            self.outcome = Some(end);
+            return Ok(true);
+        }
         // A leader inside an obstacle is seen by its own sensor at every step (distance 0).
         let leader_inside = self.network.monitor().min_obstacle_distance_m() <= 0.0;
         let recorded = k.is_multiple_of(self.record_every);
@@ -507,7 +557,11 @@ impl Simulation {
         let ended = if slow && distance_m <= self.scenario.config.goal.radius {
             Some(Outcome::GoalReached { t_s, head, distance_m, speed_limit_mps: sim.goal_speed_mps })
         } else if recorded && let Some(stall) = self.stalled(t_s, distance_m) {
-            Some(Outcome::Stalled(stall))
+            // Planning online, a stall after something new was sensed is a reason to replan.
+            match &self.online {
+                Some(o) if o.known.count() > o.known_at_plan => self.replan(t_s, PlanReason::Stalled),
+                _ => Some(Outcome::Stalled(stall)),
+            }
         } else if k >= self.max_steps {
             Some(Outcome::TimeLimit { t_max_s: self.t_max_s })
         } else {
@@ -524,6 +578,100 @@ impl Simulation {
     fn collided(&self, then: Option<Outcome>) -> Outcome {
         let (first, max_penetration_m, times) = self.collisions.expect("a collision was recorded");
         Outcome::Collided { first, max_penetration_m, times, then: then.map(Box::new) }
+    }
+
+    /// Planning online, after a step ending at `t_s`: what the leaders sense now becomes known;
+    /// a newly known obstacle closer to the rest of the reference than the planner's clearance
+    /// (or than the current version keeps) makes the run replan. `Some` ends the run.
+    fn sense(&mut self, t_s: f64) -> Option<Outcome> {
+        let online = self.online.as_mut().expect("called when planning online");
+        let mut found = std::mem::take(&mut online.found);
+        found.clear();
+        let new = online.known.sense(self.world.world(), self.network.positions(), &mut found);
+        let mut end = None;
+        if new > 0 {
+            let from_m = self.clock.sample(&self.planned.trajectory, t_s).s_m;
+            let current = self.plans.last().expect("the initial plan").min_clearance_m;
+            let threshold_m = self.scenario.config.planner.clearance_m.min(current) - 1e-9;
+            let path = self.planned.trajectory.path();
+            if let Some((obstacle, distance_m)) = blocking(path, from_m, self.world.world(), &found, threshold_m) {
+                end = self.replan(t_s, PlanReason::Blocked { obstacle, distance_m });
+            }
+        }
+        if let Some(online) = self.online.as_mut() {
+            online.found = found;
+        }
+        end
+    }
+
+    /// Plans again at `t_s` from the head on what is known and splices the new path onto the
+    /// reference (MATH.md §10.6). `Some(stalled)` when no path is found.
+    fn replan(&mut self, t_s: f64, reason: PlanReason) -> Option<Outcome> {
+        let online = self.online.as_ref().expect("called when planning online");
+        let head = self.network.head_center();
+        let now = self.clock.sample(&self.planned.trajectory, t_s);
+        let start_mps = self.planned.trajectory.law().sample(self.clock.theta_s(t_s)).speed_mps;
+        let known = online.known.world();
+        let attempt = |from: Vec2| plan_in(&self.scenario, known, from, online.planner.as_deref(), &online.planners);
+        // The head may be within the clearance of what it just sensed: then from Γ(t).
+        let cfg = &self.scenario.config.planner;
+        let planned = attempt(head).or_else(|_| attempt(now.position)).and_then(|p| {
+            let spliced = splice(&now, start_mps, p.trajectory.path(), cfg.speed_mps, cfg.ramp_time_s)
+                .map_err(|e| SimError::Plan(herd_core::PlanError::Smoothing(herd_core::SmoothingError::Spline(e))))?;
+            Ok((p, spliced))
+        });
+        let (planned, spliced) = match planned {
+            Ok(p) => p,
+            Err(error) => {
+                let path_length_m = self.planned.trajectory.path().length();
+                let cause = StallCause::NoPath { known: online.known.count(), message: error.to_string() };
+                let stall_s = t_s - self.progress.since_s;
+                let sigma_m = self.head_sigma_m;
+                let reference_lag_m = (now.position - head).norm();
+                return Some(Outcome::Stalled(Stall {
+                    t_s,
+                    stall_s,
+                    head,
+                    sigma_m,
+                    path_length_m,
+                    reference_lag_m,
+                    cause,
+                }));
+            }
+        };
+        let min_clearance_m = path_clearance_m(spliced.path(), known);
+        let known_count = online.known.count();
+        let cap_s = online.t_max_cap_s;
+        if let Some(last) = self.plans.last_mut() {
+            last.followed_m = now.s_m;
+        }
+        self.plans.push(PlanVersion {
+            version: self.plans.len(),
+            t_s,
+            head,
+            reason,
+            trajectory: spliced.clone(),
+            followed_m: spliced.path().length(),
+            min_clearance_m,
+        });
+        if let TimeLimit::Auto = self.scenario.config.sim.t_max_s {
+            let wanted_s = t_s + TimeLimit::Auto.seconds_for(spliced.duration_s());
+            self.t_max_s = self.t_max_s.max(wanted_s.min(cap_s));
+            self.max_steps = (self.t_max_s / self.dt_s - 1e-9).ceil().max(1.0) as u64;
+        }
+        self.planned = PlannedReference {
+            grid_path: planned.grid_path,
+            waypoints: planned.waypoints,
+            trajectory: spliced,
+            min_clearance_m,
+        };
+        self.clock.restart_at(t_s);
+        self.progress = Progress { best_sigma_m: 0.0, since_s: t_s };
+        self.head_sigma_m = 0.0;
+        if let Some(online) = self.online.as_mut() {
+            online.known_at_plan = known_count;
+        }
+        None
     }
 
     /// The deepest leader, follower or spring inside an obstacle now, if any.
@@ -676,7 +824,7 @@ impl Simulation {
             Some(c) => c.evaluate(&self.network).is_ok().then_some(&*c),
             None => None,
         };
-        let end = RunEnd { summary: &summary, outcome: &outcome, final_followers };
+        let end = RunEnd { summary: &summary, outcome: &outcome, final_followers, plans: &self.plans };
         let mut files = Vec::new();
         for sink in &mut self.sinks {
             let written =
@@ -704,6 +852,8 @@ impl Simulation {
             steps: self.step,
             wall_time_s: self.busy.as_secs_f64(),
             seed: cfg.sim.seed,
+            replans: self.plans.len() as u64 - 1,
+            obstacles_discovered: self.online.as_ref().map(|o| o.known.count() as u64),
             metrics: self.tally.summary(self.coverage.is_some()),
         }
     }
@@ -738,7 +888,19 @@ impl Simulation {
         self.max_steps
     }
 
-    /// The plan: the planner's polyline, the spline knots and Γ(t).
+    /// Every version of the reference so far, the initial plan first (one unless the run
+    /// replans online, `planner.knowledge = "sensed"`).
+    pub fn plans(&self) -> &[PlanVersion] {
+        &self.plans
+    }
+
+    /// Planning online (`planner.knowledge = "sensed"`): the obstacles known so far.
+    pub fn known_world(&self) -> Option<&KnownWorld> {
+        self.online.as_ref().map(|o| &o.known)
+    }
+
+    /// The plan being followed: the planner's polyline, the spline knots and Γ(t) (see
+    /// [`Simulation::plans`] for every version).
     pub fn planned(&self) -> &PlannedReference {
         &self.planned
     }

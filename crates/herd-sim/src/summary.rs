@@ -85,6 +85,13 @@ pub struct RunSummary {
     pub wall_time_s: f64,
     /// `sim.seed`.
     pub seed: u64,
+    /// How many times the run replanned (0 with `planner.knowledge = "full"`).
+    #[serde(default)]
+    pub replans: u64,
+    /// How many obstacles the leaders sensed and the planner learnt of (null with
+    /// `planner.knowledge = "full"`, which knows every obstacle from the start).
+    #[serde(default)]
+    pub obstacles_discovered: Option<u64>,
     /// Aggregate metrics.
     pub metrics: SummaryMetrics,
 }

@@ -135,7 +135,17 @@ fn batch_member_alone_gives_the_same_bytes_and_the_batch_files_are_deterministic
     let names = common::output_names(&member_dir);
     assert_eq!(
         names,
-        ["followers.csv", "leaders.csv", "metrics.csv", "path.csv", "reference.csv", "scenario.toml", "summary.json"]
+        [
+            "followers.csv",
+            "leaders.csv",
+            "metrics.csv",
+            "path.csv",
+            "paths.csv",
+            "reference.csv",
+            "replans.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
     );
     for name in &names {
         let (a, b) = (read(&member_dir.join(name)), read(&alone.join(name)));

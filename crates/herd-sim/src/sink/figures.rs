@@ -64,6 +64,13 @@ impl Sink for FigureSink {
 
     fn finish(&mut self, end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
         let Some(recording) = self.recording.as_mut() else { return Ok(Vec::new()) };
+        if end.plans.len() > 1 {
+            // Planning online: draw the reference actually followed (every version spliced).
+            recording.scene.reference_path = crate::online::followed(end.plans, crate::plan::PATH_CSV_SPACING_M)
+                .into_iter()
+                .map(|(_, p)| p)
+                .collect();
+        }
         if let Some(c) = end.final_followers {
             recording.final_virtual = Some(VirtualSnapshot {
                 t_s: end.summary.sim_time_s,

@@ -20,6 +20,7 @@ pub use figures::FigureSink;
 pub use run_files::RunFiles;
 
 use crate::metrics::MetricsRow;
+use crate::online::PlanVersion;
 use crate::outcome::Outcome;
 use crate::run::RunMode;
 use crate::scenario::LoadedScenario;
@@ -38,8 +39,13 @@ pub mod names {
     pub const METRICS_CSV: &str = "metrics.csv";
     /// Γ at every recorded time (`t,sigma,x,y,vx,vy`).
     pub const REFERENCE_CSV: &str = "reference.csv";
-    /// The smoothed reference path.
+    /// The smoothed reference path actually followed (every version up to where the next took
+    /// over).
     pub const PATH_CSV: &str = "path.csv";
+    /// Every planned version of the reference path (`version,s,x,y`).
+    pub const PATHS_CSV: &str = "paths.csv";
+    /// One row per replan (`t,version,head_x,head_y,reason`).
+    pub const REPLANS_CSV: &str = "replans.csv";
     /// The resolved scenario, every default filled in.
     pub const SCENARIO_TOML: &str = "scenario.toml";
     /// The outcome and aggregate metrics; written last.
@@ -58,6 +64,8 @@ pub mod names {
         METRICS_CSV,
         REFERENCE_CSV,
         PATH_CSV,
+        PATHS_CSV,
+        REPLANS_CSV,
         PATH_SVG,
         SCENARIO_TOML,
         SNAPSHOTS_SVG,
@@ -138,6 +146,9 @@ pub struct RunEnd<'a> {
     /// The followers evaluated at the final state (cells and virtual positions), when the
     /// run has followers and that evaluation succeeded.
     pub final_followers: Option<&'a Coverage>,
+    /// Every version of the reference, the initial plan first (one unless the run replanned
+    /// online, `planner.knowledge = "sensed"`).
+    pub plans: &'a [PlanVersion],
 }
 
 /// Receives every recorded frame of a run and its end.
