@@ -73,6 +73,14 @@ pub enum LeaderError {
         /// Number of leaders.
         count: usize,
     },
+    /// A caller's input for a leader is NaN or infinite.
+    #[error("leader {leader} (0-based): the {what} is not finite")]
+    NonFiniteInput {
+        /// First offending leader, 0-based.
+        leader: usize,
+        /// What (`external force`).
+        what: &'static str,
+    },
     /// A position or velocity is NaN or infinite.
     #[error("leader {leader} (0-based) has a non-finite {what} after {steps} steps")]
     NonFiniteState {

@@ -15,6 +15,10 @@ use herd_core::{LeaderDomain, Mesh, Pose2, ReferenceSample, Vec2, World};
 #[derive(Clone, Debug)]
 struct Workspace {
     force: Vec<Vec2>,
+    /// A caller's extra force on every leader for the next step ([`LeaderNetwork::set_external_forces`]).
+    external: Vec<Vec2>,
+    /// Whether `external` holds anything for the next step.
+    has_external: bool,
     /// Per leader, the nearest sensed obstacle distance at the start of the step (+∞ for
     /// none), from the force evaluation's sensing; the safety filter's first test.
     nearest_m: Vec<f64>,
@@ -28,11 +32,20 @@ struct Workspace {
 }
 
 impl Workspace {
+    /// Adds the caller's external forces, if any, to `force`.
+    fn add_external(&mut self) {
+        if self.has_external {
+            self.force.iter_mut().zip(&self.external).for_each(|(f, e)| *f += e);
+        }
+    }
+
     fn new(m: usize, max_degree: usize, integrator: IntegratorKind) -> Self {
         let rk = if integrator == IntegratorKind::Rk4 { m } else { 0 };
         let z = |n: usize| vec![Vec2::zeros(); n];
         Self {
             force: z(m),
+            external: z(m),
+            has_external: false,
             nearest_m: vec![f64::INFINITY; m],
             neighbours: Vec::with_capacity(max_degree),
             x0: z(rk),
@@ -228,7 +241,24 @@ impl LeaderNetwork {
         let env = ForceEnvironment { ladder: &self.ladder, params: &self.config, head: &head, world };
         let w = &mut self.work;
         evaluate_forces(&env, &self.x, &self.v, &mut w.neighbours, &mut w.force, Some(&mut w.nearest_m));
+        w.add_external();
         &self.work.force
+    }
+
+    /// Adds `forces_n` (one finite force per leader, world frame, newtons) to the forces of
+    /// the next [`Self::step`] only: a caller's own control input (e.g. a learned policy) on
+    /// top of the paper's forces. The safety filter still applies to the resulting velocity.
+    /// On an error nothing changes.
+    pub fn set_external_forces(&mut self, forces_n: &[Vec2]) -> Result<(), LeaderError> {
+        if forces_n.len() != self.x.len() {
+            return Err(LeaderError::WrongLength { what: "forces", expected: self.x.len(), got: forces_n.len() });
+        }
+        if let Some(leader) = forces_n.iter().position(|f| !(f.x.is_finite() && f.y.is_finite())) {
+            return Err(LeaderError::NonFiniteInput { leader, what: "external force" });
+        }
+        self.work.external.copy_from_slice(forces_n);
+        self.work.has_external = true;
+        Ok(())
     }
 
     /// Advances the network by `dt_s` with the configured integrator (and, with
@@ -250,6 +280,7 @@ impl LeaderNetwork {
             IntegratorKind::SemiImplicitEuler => self.semi_implicit_euler(reference, world, dt_s),
             IntegratorKind::Rk4 => self.rk4(reference, world, dt_s),
         };
+        self.work.has_external = false;
         self.monitor.count_step();
         self.monitor.record_barrier(filtered);
         self.monitor.update(&self.ladder, &self.x, &self.v, Some(world), &self.config);
@@ -305,6 +336,7 @@ impl LeaderNetwork {
             // The first stage is at x0: its sensing is the filter's first test.
             let nearest = (offset == 0.0).then_some(&mut w.nearest_m[..]);
             evaluate_forces(&env, &w.xs, &w.vs, &mut w.neighbours, &mut w.force, nearest);
+            w.add_external();
             for k in 0..w.xs.len() {
                 let a = inv_m * w.force[k];
                 w.sum_x[k] += weight * w.vs[k];

@@ -888,6 +888,36 @@ impl Simulation {
         self.max_steps
     }
 
+    /// Replaces the coverage law's world velocity commands (one finite velocity per follower,
+    /// m/s) for the next step: a caller's own (e.g. learned) follower controller inside the
+    /// scheme. Call it before every [`Simulation::step`] to keep control; a coverage update
+    /// at the end of a step computes the law's commands again. The speed limit and the
+    /// obstacle safety filter still apply. Errors: a leaders-only run, a wrong length, a
+    /// non-finite velocity ([`SimError::Followers`]), an ended run; nothing changes then.
+    pub fn set_follower_velocities(&mut self, velocities_world: &[Vec2]) -> Result<(), SimError> {
+        self.refuse_if_ended()?;
+        let c = self.coverage.as_mut().ok_or(SimError::Invalid(InvalidKey::new(
+            "followers",
+            "this run has no followers (a leaders-only run): there are no follower velocities to set",
+        )))?;
+        c.set_commands(velocities_world).map_err(SimError::Followers)
+    }
+
+    /// Adds external forces (one finite force per leader, world frame, N) to the leaders'
+    /// forces for the next step only; the leaders' safety filter still applies. Errors: a
+    /// wrong length or a non-finite force ([`SimError::Leaders`]), an ended run.
+    pub fn set_leader_forces(&mut self, forces_n: &[Vec2]) -> Result<(), SimError> {
+        self.refuse_if_ended()?;
+        self.network.set_external_forces(forces_n).map_err(SimError::Leaders)
+    }
+
+    fn refuse_if_ended(&self) -> Result<(), SimError> {
+        match &self.outcome {
+            Some(outcome) => Err(SimError::Ended { status: outcome.status(), t_s: self.time_s() }),
+            None => Ok(()),
+        }
+    }
+
     /// Every version of the reference so far, the initial plan first (one unless the run
     /// replans online, `planner.knowledge = "sensed"`).
     pub fn plans(&self) -> &[PlanVersion] {

@@ -14,10 +14,9 @@ fn bundled(name: &str) -> PathBuf {
 }
 
 fn unknown_wall(extra: &str) -> LoadedScenario {
-    let text = std::fs::read_to_string(bundled("unknown-wall.toml")).unwrap();
+    let text = std::fs::read_to_string(bundled("unknown.toml")).unwrap();
     let text = text.replace("knowledge = \"sensed\"\n", extra);
-    parse_scenario(&format!("{text}[output]\nfigures = false\nreplay = false\n"), Path::new("unknown-wall.toml"))
-        .unwrap()
+    parse_scenario(&format!("{text}[output]\nfigures = false\nreplay = false\n"), Path::new("unknown.toml")).unwrap()
 }
 
 #[test]
@@ -102,7 +101,7 @@ fn a_goal_found_walled_in_ends_stalled_saying_no_path_was_found() {
 
 #[test]
 fn the_run_folder_holds_the_followed_path_every_version_and_the_replans() {
-    let scenario = load_scenario(&bundled("unknown-wall.toml")).unwrap();
+    let scenario = load_scenario(&bundled("unknown.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut scenario = scenario;
     scenario.config.output.figures = false;

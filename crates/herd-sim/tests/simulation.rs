@@ -421,3 +421,49 @@ fn a_run_that_panics_is_a_failed_run_and_the_batch_goes_on() {
     let csv = std::fs::read_to_string(out.join("batch.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
 }
+
+#[test]
+fn a_callers_follower_velocities_move_the_followers_for_the_next_step() {
+    let mut sim = Simulation::new(scenario("")).unwrap();
+    let n = sim.follower_positions().len();
+    let before = sim.follower_positions().to_vec();
+    let v = Vec2::new(0.5, -0.25);
+    sim.set_follower_velocities(&vec![v; n]).unwrap();
+    sim.step().unwrap();
+    let dt = sim.dt_s();
+    for (p, q) in before.iter().zip(sim.follower_positions()) {
+        assert!((q - (p + dt * v)).norm() < 1e-12, "{p:?} → {q:?}");
+    }
+    // Bad input changes nothing and says what is wrong.
+    let e = sim.set_follower_velocities(&vec![v; n - 1]).unwrap_err();
+    assert!(matches!(e, SimError::Followers(_)), "{e}");
+    let mut bad = vec![v; n];
+    bad[3] = Vec2::new(f64::NAN, 0.0);
+    assert!(sim.set_follower_velocities(&bad).is_err());
+    let mut leaders_only = Simulation::builder(scenario("")).mode(RunMode::LeadersOnly).build().unwrap();
+    assert!(leaders_only.set_follower_velocities(&[]).is_err());
+}
+
+#[test]
+fn a_callers_leader_forces_act_for_one_step() {
+    let mut pushed = Simulation::new(scenario("")).unwrap();
+    let mut plain = Simulation::new(scenario("")).unwrap();
+    let m = pushed.leader_positions().len();
+    let mut forces = vec![Vec2::zeros(); m];
+    forces[0] = Vec2::new(0.0, 50.0);
+    pushed.set_leader_forces(&forces).unwrap();
+    pushed.step().unwrap();
+    plain.step().unwrap();
+    let dv = pushed.leader_velocities()[0] - plain.leader_velocities()[0];
+    // Semi-implicit Euler: Δv = h F / m (mass 1 kg by default).
+    assert!((dv - Vec2::new(0.0, 50.0 * pushed.dt_s())).norm() < 1e-9, "{dv:?}");
+    assert_eq!(pushed.leader_velocities()[1], plain.leader_velocities()[1]);
+    // Only for that step: the next ones see no extra force.
+    pushed.step().unwrap();
+    plain.step().unwrap();
+    let dv2 = pushed.leader_velocities()[0] - plain.leader_velocities()[0];
+    assert!((dv2 - dv).norm() < 0.1 * dv.norm(), "the force acted again: {dv2:?}");
+    assert!(matches!(pushed.set_leader_forces(&forces[1..]).unwrap_err(), SimError::Leaders(_)));
+    forces[2].x = f64::INFINITY;
+    assert!(pushed.set_leader_forces(&forces).is_err());
+}
