@@ -57,6 +57,53 @@ pub struct ObstacleConfig {
     /// Vertices (polygon), convex, clockwise or counter-clockwise.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pairs")]
     pub points: Option<Vec<[f64; 2]>>,
+    /// A moving obstacle: constant velocity `[vx, vy]`, m/s; the shape as written is where it
+    /// is at t = 0. Not with `track`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pair")]
+    pub velocity_mps: Option<[f64; 2]>,
+    /// A moving obstacle: `[[t_s, x, y], …]`, times strictly increasing: where its reference
+    /// point (a circle's or rectangle's centre, a polygon's vertex mean) is at each time,
+    /// linear in between, held at the first point before the first time and at the last after
+    /// the last. The shape as written gives its form. Not with `velocity_mps`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_triples")]
+    pub track: Option<Vec<[f64; 3]>>,
+}
+
+/// The fastest an obstacle may move, m/s.
+pub const MAX_OBSTACLE_SPEED_MPS: f64 = 1000.0;
+
+/// How an obstacle moves (translation only; MATH.md §10.7).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObstacleMotion {
+    /// At a constant velocity from where the shape is written, m/s.
+    Velocity(Vec2),
+    /// Along a piecewise-linear track of (t_s, reference point), times increasing.
+    Track(Vec<(f64, Vec2)>),
+}
+
+impl ObstacleMotion {
+    /// The obstacle's displacement at `t_s` from the shape as written (whose reference point
+    /// is `reference`).
+    pub fn offset_at(&self, reference: Vec2, t_s: f64) -> Vec2 {
+        match self {
+            ObstacleMotion::Velocity(v) => v * t_s,
+            ObstacleMotion::Track(points) => track_position(points, t_s) - reference,
+        }
+    }
+}
+
+/// Where a piecewise-linear track is at `t_s` (held at its ends).
+fn track_position(points: &[(f64, Vec2)], t_s: f64) -> Vec2 {
+    let (first, last) = (points[0], points[points.len() - 1]);
+    if t_s <= first.0 {
+        return first.1;
+    }
+    if t_s >= last.0 {
+        return last.1;
+    }
+    let i = points.partition_point(|(t, _)| *t <= t_s);
+    let ((t0, p0), (t1, p1)) = (points[i - 1], points[i]);
+    p0 + (p1 - p0) * ((t_s - t0) / (t1 - t0))
 }
 
 fn vec2(a: [f64; 2]) -> Vec2 {
@@ -70,6 +117,52 @@ fn finite2(key: &str, a: [f64; 2]) -> Result<Vec2, InvalidKey> {
 }
 
 impl ObstacleConfig {
+    /// How this obstacle moves (`None`: static), validated. Key paths are relative to this
+    /// obstacle's table.
+    pub fn motion(&self) -> Result<Option<ObstacleMotion>, InvalidKey> {
+        match (&self.velocity_mps, &self.track) {
+            (Some(_), Some(_)) => Err(InvalidKey::new("track", "give either velocity_mps or track, not both")),
+            (Some(v), None) => {
+                let v = finite2("velocity_mps", *v)?;
+                if v.norm() > MAX_OBSTACLE_SPEED_MPS {
+                    return Err(InvalidKey::new(
+                        "velocity_mps",
+                        format!("speed {} m/s is above {MAX_OBSTACLE_SPEED_MPS} m/s", Short(v.norm())),
+                    ));
+                }
+                Ok(Some(ObstacleMotion::Velocity(v)))
+            }
+            (None, Some(track)) => {
+                if track.is_empty() {
+                    return Err(InvalidKey::new("track", "needs at least one point [t_s, x, y]"));
+                }
+                let mut points: Vec<(f64, Vec2)> = Vec::with_capacity(track.len());
+                for (i, [t, x, y]) in track.iter().copied().enumerate() {
+                    require_finite(&format!("track[{i}][0]"), t)?;
+                    let p = finite2(&format!("track[{i}]"), [x, y])?;
+                    if let Some(&(t_prev, p_prev)) = points.last() {
+                        if t <= t_prev {
+                            return Err(InvalidKey::new(
+                                format!("track[{i}][0]"),
+                                format!("times must increase: {} s after {} s", Short(t), Short(t_prev)),
+                            ));
+                        }
+                        let speed = (p - p_prev).norm() / (t - t_prev);
+                        if speed > MAX_OBSTACLE_SPEED_MPS {
+                            return Err(InvalidKey::new(
+                                format!("track[{i}]"),
+                                format!("speed {} m/s is above {MAX_OBSTACLE_SPEED_MPS} m/s", Short(speed)),
+                            ));
+                        }
+                    }
+                    points.push((t, p));
+                }
+                Ok(Some(ObstacleMotion::Track(points)))
+            }
+            (None, None) => Ok(None),
+        }
+    }
+
     /// Fills documented defaults (`rotation_deg = 0` for rectangles).
     pub fn resolve(&mut self) {
         if self.shape == ShapeKind::Rectangle && self.rotation_deg.is_none() {
@@ -139,6 +232,18 @@ impl ObstacleConfig {
 }
 
 impl WorldConfig {
+    /// The moving obstacles: (index, motion, the shape as written), validated.
+    pub fn motions(&self) -> Result<Vec<(usize, ObstacleMotion, ObstacleShape)>, InvalidKey> {
+        let mut out = Vec::new();
+        for (i, oc) in self.obstacles.iter().enumerate() {
+            let at = format!("obstacles[{i}]");
+            if let Some(m) = oc.motion().map_err(|e| e.within(&at))? {
+                out.push((i, m, oc.to_shape().map_err(|e| e.within(&at))?));
+            }
+        }
+        Ok(out)
+    }
+
     /// Fills documented defaults in place.
     pub fn resolve(&mut self) {
         self.obstacles.iter_mut().for_each(ObstacleConfig::resolve);
@@ -168,6 +273,15 @@ impl WorldConfig {
                 ShapeKind::Polygon => "points",
                 ShapeKind::Circle => "radius",
                 ShapeKind::Rectangle => "half_extents",
+            };
+            let motion = oc.motion().map_err(|e| e.within(&at))?;
+            // A tracked obstacle starts where its track is at t = 0.
+            let shape = match &motion {
+                Some(m @ ObstacleMotion::Track(_)) => {
+                    let offset = m.offset_at(shape.reference_point(), 0.0);
+                    shape.translated(offset)
+                }
+                _ => shape,
             };
             let obstacle =
                 Obstacle::new(shape).map_err(|e: WorldError| InvalidKey::new(key, e.to_string()).within(&at))?;
@@ -238,6 +352,8 @@ mod tests {
             half_extents: None,
             rotation_deg: None,
             points: None,
+            velocity_mps: None,
+            track: None,
         }
     }
 
@@ -272,6 +388,8 @@ mod tests {
                 half_extents: None,
                 rotation_deg: None,
                 points: Some(vec![[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]]),
+                velocity_mps: None,
+                track: None,
             }],
         };
         let err = cfg.build().unwrap_err();
@@ -288,6 +406,8 @@ mod tests {
             half_extents: Some([1.0, 0.5]),
             rotation_deg: None,
             points: None,
+            velocity_mps: None,
+            track: None,
         };
         o.resolve();
         assert_eq!(o.rotation_deg, Some(0.0));

@@ -25,6 +25,20 @@ pub fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error>
     Vec::<Vec<f64>>::deserialize(d)?.into_iter().map(pair_from).collect()
 }
 
+/// An optional `[[t, x, y], …]`, each exactly three numbers.
+pub fn opt_triples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 3]>>, D::Error> {
+    Option::<Vec<Vec<f64>>>::deserialize(d)?
+        .map(|v| {
+            v.into_iter()
+                .map(|t| {
+                    let n = t.len();
+                    t.try_into().map_err(|_| D::Error::invalid_length(n, &"an array of 3 numbers [t_s, x, y]"))
+                })
+                .collect()
+        })
+        .transpose()
+}
+
 /// An optional `[[x, y], …]`.
 pub fn opt_pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
     Option::<Vec<Vec<f64>>>::deserialize(d)?.map(|v| v.into_iter().map(pair_from).collect()).transpose()

@@ -8,6 +8,30 @@ use serde::{Deserialize, Serialize};
 /// The project's 2-D vector and point type (metres unless a name says otherwise).
 pub type Vec2 = nalgebra::Vector2<f64>;
 
+/// The point of the segment from `inner` to `v` farthest along it whose norm is at most
+/// `limit` (`inner` itself when `‖inner‖ ≥ limit`, scaled down to the limit; `v` when
+/// `‖v‖ ≤ limit`). The safety filters slow a velocity down this way towards a velocity that
+/// meets every constraint (`inner`): the segment between two points of a convex set stays in
+/// it. With `inner = 0` this is plain scaling.
+pub fn limit_norm_towards(inner: Vec2, v: Vec2, limit: f64) -> Vec2 {
+    let speed_sq = v.norm_squared();
+    if speed_sq <= limit * limit {
+        return v;
+    }
+    if inner == Vec2::zeros() {
+        return v * (limit / speed_sq.sqrt());
+    }
+    let inner_sq = inner.norm_squared();
+    if inner_sq >= limit * limit {
+        return inner * (limit / inner_sq.sqrt());
+    }
+    // ‖inner + s d‖ = limit for s in (0, 1): a s² + b s + c = 0 with c < 0.
+    let d = v - inner;
+    let (a, b, c) = (d.norm_squared(), 2.0 * inner.dot(&d), inner_sq - limit * limit);
+    let s = ((-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a)).clamp(0.0, 1.0);
+    inner + d * s
+}
+
 /// 2-D cross product (z component of `a × b`).
 #[inline]
 pub fn cross(a: Vec2, b: Vec2) -> f64 {

@@ -26,6 +26,8 @@
 //!     half_extents: None,
 //!     rotation_deg: None,
 //!     points: None,
+//!     velocity_mps: None,
+//!     track: None,
 //! };
 //! let world = WorldConfig { bounds: [[0.0, -5.0], [20.0, 5.0]], obstacles: vec![disk] }.build()?;
 //! assert_eq!(world.distance(Vec2::new(10.0, -1.5)), 1.5);
@@ -57,7 +59,9 @@ pub mod world;
 #[cfg(test)]
 mod test_util;
 
-pub use config::{GoalConfig, ObstacleConfig, ShapeKind, StartConfig, WorldConfig};
+pub use config::{
+    GoalConfig, MAX_OBSTACLE_SPEED_MPS, ObstacleConfig, ObstacleMotion, ShapeKind, StartConfig, WorldConfig,
+};
 pub use domain::{DomainView, LeaderDomain, Mesh, ladder_meshes, ladder_rest_positions, mesh_count};
 pub use error::InvalidKey;
 pub use geom::{Aabb2, Pose2, Vec2};

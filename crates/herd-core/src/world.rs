@@ -111,6 +111,34 @@ pub enum ObstacleShape {
     },
 }
 
+impl ObstacleShape {
+    /// The same shape moved by `offset`.
+    pub fn translated(&self, offset: Vec2) -> Self {
+        match self {
+            ObstacleShape::Circle { center, radius } => {
+                ObstacleShape::Circle { center: center + offset, radius: *radius }
+            }
+            ObstacleShape::Rectangle { center, half_extents, rotation_rad } => ObstacleShape::Rectangle {
+                center: center + offset,
+                half_extents: *half_extents,
+                rotation_rad: *rotation_rad,
+            },
+            ObstacleShape::Polygon { points } => {
+                ObstacleShape::Polygon { points: points.iter().map(|p| p + offset).collect() }
+            }
+        }
+    }
+
+    /// The point a track places: the centre of a circle or rectangle, the mean of a polygon's
+    /// vertices.
+    pub fn reference_point(&self) -> Vec2 {
+        match self {
+            ObstacleShape::Circle { center, .. } | ObstacleShape::Rectangle { center, .. } => *center,
+            ObstacleShape::Polygon { points } => points.iter().sum::<Vec2>() / points.len() as f64,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 enum ParryShape {
     Ball(Ball),
@@ -159,6 +187,8 @@ pub struct Obstacle {
     pose: Pose,
     aabb: Aabb2,
     centroid: Vec2,
+    /// Translation velocity over the current step, m/s (zero for a static obstacle).
+    velocity: Vec2,
 }
 
 impl Obstacle {
@@ -176,6 +206,7 @@ impl Obstacle {
                     aabb: Aabb2::new(center - r, center + r),
                     centroid: center,
                     shape: ObstacleShape::Circle { center, radius },
+                    velocity: Vec2::zeros(),
                 })
             }
             ObstacleShape::Rectangle { center, half_extents, rotation_rad } => {
@@ -193,6 +224,7 @@ impl Obstacle {
                     aabb: aabb_of(&corners),
                     centroid: center,
                     shape,
+                    velocity: Vec2::zeros(),
                 })
             }
             ObstacleShape::Polygon { points } => {
@@ -207,6 +239,7 @@ impl Obstacle {
                     aabb: aabb_of(&points),
                     centroid,
                     shape: ObstacleShape::Polygon { points },
+                    velocity: Vec2::zeros(),
                 })
             }
         }
@@ -215,6 +248,25 @@ impl Obstacle {
     /// The obstacle's geometric description.
     pub fn shape(&self) -> &ObstacleShape {
         &self.shape
+    }
+
+    /// The velocity at which the obstacle translates over the current step, world frame, m/s
+    /// (zero for a static one). The safety filters keep (v − v_obstacle)·n ≥ −α(d − d_min).
+    pub fn velocity_mps(&self) -> Vec2 {
+        self.velocity
+    }
+
+    /// The same obstacle moving at `velocity_mps` (finite; zero = static).
+    pub fn with_velocity(mut self, velocity_mps: Vec2) -> Result<Self, WorldError> {
+        finite(&[velocity_mps])?;
+        self.velocity = velocity_mps;
+        Ok(self)
+    }
+
+    /// The same obstacle moved by `offset` (same velocity).
+    pub fn translated(&self, offset: Vec2) -> Result<Self, WorldError> {
+        let velocity = self.velocity;
+        Obstacle::new(self.shape.translated(offset))?.with_velocity(velocity)
     }
 
     /// Axis-aligned bounding box.
@@ -395,6 +447,7 @@ fn convex_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
 pub struct World {
     bounds: Aabb2,
     obstacles: Vec<Obstacle>,
+    max_obstacle_speed_mps: f64,
 }
 
 impl World {
@@ -409,12 +462,25 @@ impl World {
                 max_y: bounds.max.y,
             });
         }
-        Ok(Self { bounds, obstacles })
+        let max_obstacle_speed_mps = obstacles.iter().map(|o| o.velocity.norm()).fold(0.0, f64::max);
+        Ok(Self { bounds, obstacles, max_obstacle_speed_mps })
     }
 
     /// The map limits.
     pub fn bounds(&self) -> Aabb2 {
         self.bounds
+    }
+
+    /// The fastest obstacle's speed, m/s (0 when none moves).
+    pub fn max_obstacle_speed_mps(&self) -> f64 {
+        self.max_obstacle_speed_mps
+    }
+
+    /// Replaces obstacle `index` (a moving obstacle's pose and velocity for the next step).
+    /// Panics if `index` is out of range.
+    pub fn set_obstacle(&mut self, index: usize, obstacle: Obstacle) {
+        self.obstacles[index] = obstacle;
+        self.max_obstacle_speed_mps = self.obstacles.iter().map(|o| o.velocity.norm()).fold(0.0, f64::max);
     }
 
     /// All obstacles, in scenario order.

@@ -188,6 +188,43 @@ proptest! {
     }
 }
 
+proptest! {
+    /// A moving obstacle (translating by h·v_o over the step, MATH.md §10.7): the condition
+    /// on the relative velocity keeps a follower at d ≥ d_min from where the obstacle is at the
+    /// step's end, for obstacle speeds below half the sensing cap, ½ α (R − d_min) (then the
+    /// escape velocity an approaching obstacle needs is within the lowered cap).
+    #[test]
+    fn the_barrier_keeps_followers_out_of_a_moving_obstacle(
+        shape in obstacle(),
+        (follower, command) in (-7.0f64..7.0, -7.0f64..7.0).prop_flat_map(|p| (Just(p), (-3.2f64..3.2, -3.0f64..4.0))),
+        (fraction, heading) in (0.0f64..0.5, -3.2f64..3.2),
+        range in 0.1f64..2.5,
+        clearance_fraction in 0.0f64..0.9,
+        barrier_rate in 0.5f64..500.0,
+        rate_dt in 0.01f64..=1.0,
+    ) {
+        let min_clearance_m = clearance_fraction * range;
+        let barrier = Barrier { sensing_range_m: range, min_clearance_m, barrier_rate };
+        let v_o = fraction * barrier_rate * (range - min_clearance_m) * Vec2::new(heading.cos(), heading.sin());
+        let moving = herd_core::Obstacle::new(shape.clone()).unwrap().with_velocity(v_o).unwrap();
+        let world = World::new(
+            herd_core::Aabb2::new(Vec2::new(-20.0, -20.0), Vec2::new(20.0, 20.0)),
+            vec![moving.clone()],
+        )
+        .unwrap();
+        let p = Vec2::new(follower.0, follower.1);
+        let d = world.distance(p);
+        prop_assume!(d >= min_clearance_m);
+        let (angle, log_speed) = command;
+        let v = Vec2::new(angle.cos(), angle.sin()) * 10f64.powf(log_speed);
+        let h = rate_dt / barrier_rate;
+        let out = barrier.filter(&world, p, v, None);
+        let moved = moving.translated(h * v_o).unwrap();
+        let d_next = moved.distance(p + h * out.velocity);
+        prop_assert!(d_next >= min_clearance_m - 1e-9 * (1.0 + d), "d {d} → {d_next}, d_min {min_clearance_m}, v_o {v_o:?}");
+    }
+}
+
 #[test]
 fn a_step_beyond_the_barrier_rate_is_refused_naming_the_key() {
     let cfg = FollowersConfig { count: 3, ..FollowersConfig::default() }; // barrier_rate = 20

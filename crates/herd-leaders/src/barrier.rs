@@ -65,11 +65,19 @@ pub const PROJECTION_PASSES: usize = 4;
 /// Relative margin by which a projection aims inside its half-plane.
 const AIM_INSIDE: f64 = 1e-12;
 
-/// The right-hand side `b = −α (d − d_min)` of the condition `v·n ≥ b` for one contact of
-/// a leader at `position` (signed distance: negative inside the obstacle).
+/// The right-hand side `b = −α (d − d_min) + v_o·n` of the condition `v·n ≥ b` for one
+/// contact of a leader at `position` (signed distance: negative inside the obstacle) with an
+/// obstacle translating at `obstacle_velocity` (zero when static): the condition on the
+/// velocity relative to the obstacle, (v − v_o)·n ≥ −α (d − d_min).
 #[inline]
-pub fn barrier_bound_mps(contact: &ObstacleContact, position: Vec2, params: &LeadersConfig) -> f64 {
+pub fn barrier_bound_mps(
+    contact: &ObstacleContact,
+    position: Vec2,
+    obstacle_velocity: Vec2,
+    params: &LeadersConfig,
+) -> f64 {
     -params.barrier_rate * (contact.signed_distance(position) - params.min_clearance_m)
+        + obstacle_velocity.dot(&contact.normal_outward)
 }
 
 /// The largest speed that keeps a step of `dt_s` within the sensor's horizon,
@@ -88,14 +96,19 @@ pub struct BarrierFilter<'a> {
     params: &'a LeadersConfig,
     horizon_speed_mps: f64,
     horizon_speed_sq: f64,
+    /// The fastest obstacle's speed, m/s (0 in a static world).
+    obstacle_speed_mps: f64,
 }
 
 impl<'a> BarrierFilter<'a> {
     /// The filter for steps of `dt_s` in `world` (`dt_s > 0`, `barrier_rate · dt_s ≤ 1` for
     /// the guarantee).
     pub fn new(world: &'a World, params: &'a LeadersConfig, dt_s: f64) -> Self {
-        let horizon = horizon_speed_mps(params, dt_s);
-        Self { world, params, horizon_speed_mps: horizon, horizon_speed_sq: horizon * horizon }
+        // An unsensed obstacle is R_s away; leader and obstacle together must not close that
+        // in one step: h (‖v‖ + ‖v_o‖) ≤ R_s − d_min.
+        let obstacle_speed_mps = world.max_obstacle_speed_mps();
+        let horizon = (horizon_speed_mps(params, dt_s) - obstacle_speed_mps).max(0.0);
+        Self { world, params, horizon_speed_mps: horizon, horizon_speed_sq: horizon * horizon, obstacle_speed_mps }
     }
 
     /// The filtered velocity of one leader at `position` with the step's velocity `velocity`
@@ -111,7 +124,7 @@ impl<'a> BarrierFilter<'a> {
         let speed_sq = velocity.norm_squared();
         // No sensed obstacle within d_min + ‖v‖/α (α·gap ≥ ‖v‖), and the step within the
         // horizon: nothing binds. +∞ passes; NaN does not.
-        let gap_rate = self.params.barrier_rate * (nearest_m - self.params.min_clearance_m);
+        let gap_rate = self.params.barrier_rate * (nearest_m - self.params.min_clearance_m) - self.obstacle_speed_mps;
         if gap_rate >= 0.0 && gap_rate * gap_rate >= speed_sq && speed_sq <= self.horizon_speed_sq {
             return None;
         }
@@ -125,14 +138,37 @@ impl<'a> BarrierFilter<'a> {
         let speed = velocity.norm();
         let mut v = velocity;
         // No sensed obstacle within d_min + ‖v‖/α: no condition binds (NaN goes on).
-        let binding_radius = params.min_clearance_m + speed / params.barrier_rate;
+        let binding_radius = params.min_clearance_m + (speed + self.obstacle_speed_mps) / params.barrier_rate;
         if nearest_m.partial_cmp(&binding_radius).is_none_or(|o| o == std::cmp::Ordering::Less) {
+            v = self.project(position, velocity).unwrap_or_else(Vec2::zeros);
+        }
+        if v.norm() > self.horizon_speed_mps {
+            // Slow down towards a velocity that meets every condition: 0 in a static world
+            // (every b ≤ 0 outside the band); with moving obstacles, the conditions projected
+            // from 0 (an approaching obstacle may need an escape velocity, b > 0).
+            let inner = if self.obstacle_speed_mps > 0.0 {
+                self.project(position, Vec2::zeros()).unwrap_or_else(Vec2::zeros)
+            } else {
+                Vec2::zeros()
+            };
+            v = herd_core::geom::limit_norm_towards(inner, v, self.horizon_speed_mps);
+        }
+        (v != velocity).then_some(v)
+    }
+
+    /// Alternating projections of `velocity` onto the conditions of the obstacles sensed at
+    /// `position`; `None` if some condition still fails after [`PROJECTION_PASSES`] passes.
+    fn project(&self, position: Vec2, velocity: Vec2) -> Option<Vec2> {
+        let params = self.params;
+        let mut v = velocity;
+        {
             let mut feasible = false;
             for pass in 0..=PROJECTION_PASSES {
                 let project = pass < PROJECTION_PASSES;
                 let mut violated = false;
+                let obstacles = self.world.obstacles();
                 self.world.for_each_within(position, params.sensing_range_m, |c| {
-                    let b = barrier_bound_mps(&c, position, params);
+                    let b = barrier_bound_mps(&c, position, obstacles[c.obstacle].velocity_mps(), params);
                     let vn = v.dot(&c.normal_outward);
                     if vn < b {
                         violated = true;
@@ -147,15 +183,8 @@ impl<'a> BarrierFilter<'a> {
                     break;
                 }
             }
-            if !feasible {
-                v = Vec2::zeros();
-            }
+            feasible.then_some(v)
         }
-        let s = v.norm();
-        if s > self.horizon_speed_mps {
-            v *= self.horizon_speed_mps / s;
-        }
-        (v != velocity).then_some(v)
     }
 }
 

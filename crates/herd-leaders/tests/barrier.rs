@@ -90,6 +90,35 @@ proptest! {
         }
     }
 
+    /// A moving obstacle (translating by h·v_o over the step, MATH.md §10.7): the condition on
+    /// the relative velocity, (v − v_o)·n ≥ −α (d − d_min), keeps a leader at d ≥ d_min from
+    /// the obstacle where it is at the step's end, for obstacle speeds up to the horizon.
+    #[test]
+    fn barrier_keeps_min_clearance_from_a_moving_obstacle(
+        obstacle in obstacle(),
+        (px, py) in (-5.0f64..5.0, -5.0f64..5.0),
+        (step_m, direction) in (prop_oneof![0.0f64..0.1, 0.0f64..10.0], -3.2f64..3.2),
+        (obstacle_fraction, obstacle_direction) in (0.0f64..0.3, -3.2f64..3.2),
+        min_clearance_m in 0.0f64..0.19,
+        barrier_rate in 0.5f64..1000.0,
+        rate_dt in 0.01f64..=1.0,
+    ) {
+        let p = LeadersConfig { min_clearance_m, barrier_rate, ..Default::default() };
+        let h = rate_dt / barrier_rate;
+        let reach_mps = (p.sensing_range_m - min_clearance_m) / h;
+        let v_o = obstacle_fraction * reach_mps * v(obstacle_direction.cos(), obstacle_direction.sin());
+        let moving = obstacle.clone().with_velocity(v_o).unwrap();
+        let world = world_of(vec![moving.clone()]);
+        let x = v(px, py);
+        let d = world.distance(x);
+        prop_assume!(d >= min_clearance_m);
+        let vel = step_m / h * v(direction.cos(), direction.sin());
+        let x_next = filtered_step(x, vel, h, &world, &p);
+        let moved = moving.translated(h * v_o).unwrap();
+        let d_next = moved.distance(x_next);
+        prop_assert!(d_next >= min_clearance_m - 1e-9 * (1.0 + h * v_o.norm()), "d {d} → {d_next} (d_min {min_clearance_m}, v_o {v_o:?})");
+    }
+
     /// A leader closer than d_min, or inside an obstacle, never goes further in: the signed
     /// distance to the nearest obstacle does not decrease (it grows towards d_min).
     #[test]

@@ -73,7 +73,7 @@ pub use scenario::{
 pub use simulation::{Simulation, SimulationBuilder};
 pub use sink::{Sink, SinkError};
 pub use summary::{RunStatus, RunSummary, SummaryMetrics};
-pub use world::{StaticWorld, WorldModel};
+pub use world::{MovingWorld, StaticWorld, WorldModel};
 
 /// Why a command failed after its scenario loaded.
 #[derive(Debug, thiserror::Error)]

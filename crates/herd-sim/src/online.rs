@@ -63,10 +63,15 @@ impl KnownWorld {
         let new = found.len() - before;
         if new > 0 {
             self.count += new;
-            let obstacles = truth.obstacles().iter().zip(&self.known).filter(|(_, k)| **k).map(|(o, _)| o.clone());
-            self.world = World::new(truth.bounds(), obstacles.collect()).expect("obstacles of a valid world");
+            self.refresh(truth);
         }
         new
+    }
+
+    /// Rebuilds the known world from `truth` as it is now (moving obstacles where they are).
+    pub fn refresh(&mut self, truth: &World) {
+        let obstacles = truth.obstacles().iter().zip(&self.known).filter(|(_, k)| **k).map(|(o, _)| o.clone());
+        self.world = World::new(truth.bounds(), obstacles.collect()).expect("obstacles of a valid world");
     }
 
     /// The known world: the bounds and the known obstacles (in the world's order).

@@ -38,7 +38,7 @@ use crate::run::{RunMode, RunObserver, RunReport};
 use crate::scenario::{OnCollision, TimeLimit};
 use crate::sink::{FollowerFrame, Frame, RunEnd, RunStart, Sink, names, standard_sinks};
 use crate::summary::RunSummary;
-use crate::world::{StaticWorld, WorldModel};
+use crate::world::{MovingWorld, StaticWorld, WorldModel};
 use crate::{LoadedScenario, SimError};
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{GovernedClock, ReferenceMode};
@@ -168,7 +168,17 @@ impl SimulationBuilder {
         let budget = memory_budget()?;
         let fixed_t_max = scenario.config.sim.t_max_s.fixed();
         MemoryEstimate::for_run(&scenario, mode, outputs, fixed_t_max).check(budget).map_err(SimError::Invalid)?;
-        let world = world.unwrap_or_else(|| Box::new(StaticWorld(scenario.world.clone())));
+        let world: Box<dyn WorldModel> = match world {
+            Some(w) => w,
+            None => match MovingWorld::from_config(&scenario.config.world, scenario.config.sim.dt_s)
+                .map_err(SimError::Invalid)?
+            {
+                Some(moving) => Box::new(moving),
+                None => Box::new(StaticWorld(scenario.world.clone())),
+            },
+        };
+        let mut world = world;
+        world.advance_to(0.0);
         let known = initial_knowledge(&scenario, world.world());
         let plan_world = known.as_ref().map_or(&scenario.world, KnownWorld::world);
         let planned =
@@ -486,7 +496,6 @@ impl Simulation {
         let k = self.step + 1;
         let dt = self.dt_s;
         let t_start = (k - 1) as f64 * dt;
-        self.world.advance_to(t_start);
         let reference = self.clock.sample(&self.planned.trajectory, t_start);
         let stepped = self.network.step(&reference, self.world.world(), dt);
         self.step = k;
@@ -526,6 +535,9 @@ impl Simulation {
             self.outcome = Some(Outcome::Diverged(d));
             return Ok(true);
         }
+        // The world at t_k: moving obstacles where the step took them (what the collision
+        // checks, the sensing and the record see; the next step starts from it).
+        self.world.advance_to(t_s);
         if self.online.is_some()
             && let Some(end) = self.sense(t_s)
         {
@@ -607,6 +619,10 @@ impl Simulation {
     /// Plans again at `t_s` from the head on what is known and splices the new path onto the
     /// reference (MATH.md §10.6). `Some(stalled)` when no path is found.
     fn replan(&mut self, t_s: f64, reason: PlanReason) -> Option<Outcome> {
+        // Moving obstacles are planned round where they are now.
+        if let Some(online) = self.online.as_mut() {
+            online.known.refresh(self.world.world());
+        }
         let online = self.online.as_ref().expect("called when planning online");
         let head = self.network.head_center();
         let now = self.clock.sample(&self.planned.trajectory, t_s);
@@ -804,6 +820,7 @@ impl Simulation {
             }),
             reference: &reference,
             metrics: &row,
+            world,
         };
         let recorded = self.sinks.iter_mut().try_for_each(|sink| {
             sink.record(&frame).map_err(|source| SimError::Sink { sink: sink.name().to_owned(), source })

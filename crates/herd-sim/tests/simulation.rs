@@ -234,14 +234,15 @@ impl WorldModel for Counting {
 }
 
 #[test]
-fn the_world_model_is_advanced_before_every_step() {
+fn the_world_model_is_brought_to_the_start_of_every_step() {
     let s = scenario("");
     let calls = Arc::new(Mutex::new(Vec::new()));
     let counting = Counting { world: s.world.clone(), calls: calls.clone() };
     let mut sim = Simulation::builder(s.clone()).world_model(Box::new(counting)).build().unwrap();
     sim.run_until(0.01).unwrap();
     let calls = calls.lock().unwrap();
-    assert_eq!(calls.len(), 10);
+    // t = 0 when built, then t_k after each of the 10 steps.
+    assert_eq!(calls.len(), 11);
     for (k, t) in calls.iter().enumerate() {
         assert!((t - k as f64 * 0.001).abs() < 1e-12);
     }

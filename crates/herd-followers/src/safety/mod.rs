@@ -130,8 +130,8 @@ impl Barrier {
         let mut shapes = Shapes::default();
         shapes.rebuild(world, self.sensing_range_m);
         let mut sensed = 0;
-        shapes.for_each_within(p_world, |_| sensed += 1);
-        let out = self.resolve(&shapes, p_world, v_world, self.speed_cap(speed_limit_mps));
+        shapes.for_each_within(p_world, |_, _| sensed += 1);
+        let out = self.resolve(&shapes, p_world, v_world, self.speed_cap(speed_limit_mps, shapes.max_speed_mps()));
         Filtered { velocity: out.velocity, sensed, stopped: out.stopped }
     }
 
@@ -143,23 +143,32 @@ impl Barrier {
     fn resolve(&self, shapes: &Shapes, p: Vec2, v0: Vec2, cap: f64) -> Resolved {
         let (rate, clearance) = (self.barrier_rate, self.min_clearance_m);
         let mut few = Few::default();
-        shapes.for_each_within(p, |s| few.push(Constraint::barrier(s, rate, clearance), v0));
-        if few.met {
-            return Resolved { velocity: self.keep_or_limit(v0, cap), stopped: false };
+        shapes.for_each_within(p, |s, v_o| few.push(Constraint::barrier(s, v_o, rate, clearance), v0));
+        // A command that meets every condition only needs its speed limited; with moving
+        // obstacles and a command above the cap, limiting it may break a condition (b > 0),
+        // so it goes through the programme, which slows down towards a feasible velocity.
+        if few.met && (shapes.max_speed_mps() == 0.0 || v0.norm_squared() <= cap * cap) {
+            return Resolved { velocity: self.keep_or_limit(v0, cap, shapes.max_speed_mps()), stopped: false };
         }
         if few.count <= FEW {
             return qp::resolve(&few.constraints[..few.count], v0, cap);
         }
         let mut sensed = Sensed::new();
-        shapes.for_each_within(p, |s| sensed.push(Constraint::barrier(s, rate, clearance)));
+        shapes.for_each_within(p, |s, v_o| sensed.push(Constraint::barrier(s, v_o, rate, clearance)));
         sensed.resolve(v0, cap)
     }
 
-    /// The speed limit of a filtered velocity: the model's, and `α (R − d_min)`, which makes
-    /// the constraints of the obstacles beyond the range hold.
-    fn speed_cap(&self, model_mps: Option<f64>) -> f64 {
-        let cap = self.barrier_rate * (self.sensing_range_m - self.min_clearance_m);
+    /// The speed limit of a filtered velocity: the model's, and the sensing cap
+    /// `α (R − d_min) − ‖v_o‖_max` ([`Self::sensing_cap`]).
+    fn speed_cap(&self, model_mps: Option<f64>, obstacle_speed_mps: f64) -> f64 {
+        let cap = self.sensing_cap(obstacle_speed_mps);
         model_mps.map_or(cap, |m| m.min(cap))
+    }
+
+    /// `α (R − d_min) − ‖v_o‖_max` (at least 0), which makes the constraints of the obstacles
+    /// beyond the range hold: (v − v_o)·n ≥ −‖v‖ − ‖v_o‖ ≥ −α (R − d_min) ≥ −α (d − d_min).
+    fn sensing_cap(&self, obstacle_speed_mps: f64) -> f64 {
+        (self.barrier_rate * (self.sensing_range_m - self.min_clearance_m) - obstacle_speed_mps).max(0.0)
     }
 
     /// A command that meets every constraint, limited to `cap`, but returned bit for bit when
@@ -168,8 +177,8 @@ impl Barrier {
     /// again would change it in the last bits, which a chaotic law (TVD-C) amplifies into a
     /// different run. The sensing cap, which the guarantee needs, is applied exactly.
     #[inline]
-    fn keep_or_limit(&self, v0: Vec2, cap: f64) -> Vec2 {
-        let sensing_cap = self.barrier_rate * (self.sensing_range_m - self.min_clearance_m);
+    fn keep_or_limit(&self, v0: Vec2, cap: f64, obstacle_speed_mps: f64) -> Vec2 {
+        let sensing_cap = self.sensing_cap(obstacle_speed_mps);
         let rounding = 1.0 + 8.0 * f64::EPSILON;
         if cap < sensing_cap && v0.norm_squared() <= cap * cap * rounding { v0 } else { limit_speed(v0, cap) }
     }
@@ -377,12 +386,14 @@ impl SafetyFilter {
     ) {
         let barrier = self.barrier;
         let t = self.clock_s;
-        self.step = Step { t_s: t, end_s: t + dt_s, cap_mps: barrier.speed_cap(model_speed_limit_mps) };
         if !self.shapes.describes(world, barrier.sensing_range_m) {
-            // Another world: nothing is known of the distances.
+            // Another world (an obstacle moved, or changed velocity): nothing is known of the
+            // distances, so every follower is checked this step.
             self.shapes.rebuild(world, barrier.sensing_range_m);
             self.all = true;
         }
+        let cap_mps = barrier.speed_cap(model_speed_limit_mps, self.shapes.max_speed_mps());
+        self.step = Step { t_s: t, end_s: t + dt_s, cap_mps };
         applied.copy_from_slice(commands);
         self.checked.clear();
         self.report = AdvanceReport::default();

@@ -16,10 +16,15 @@ pub(crate) struct Constraint {
 }
 
 impl Constraint {
-    /// `n·v ≥ −α (d − d_min)` from the obstacle's supporting half-plane.
+    /// `n·(v − v_o) ≥ −α (d − d_min)` from the supporting half-plane of an obstacle
+    /// translating at `v_o` (zero when static).
     #[inline]
-    pub fn barrier(support: Support, barrier_rate: f64, min_clearance_m: f64) -> Self {
-        Self { n: support.normal, b: barrier_rate * (min_clearance_m - support.signed_m) }
+    pub fn barrier(support: Support, obstacle_velocity: Vec2, barrier_rate: f64, min_clearance_m: f64) -> Self {
+        let b = barrier_rate * (min_clearance_m - support.signed_m);
+        Self {
+            n: support.normal,
+            b: if obstacle_velocity == Vec2::zeros() { b } else { b + support.normal.dot(&obstacle_velocity) },
+        }
     }
 
     /// True when `v` meets the constraint (up to rounding).
@@ -72,7 +77,13 @@ impl Sensed {
 #[inline]
 pub(crate) fn resolve(constraints: &[Constraint], v0: Vec2, speed_limit: f64) -> Resolved {
     match closest_feasible(v0, constraints) {
-        Some(v) => Resolved { velocity: limit_speed(v, speed_limit), stopped: false },
+        Some(v) if v.norm_squared() > speed_limit * speed_limit => {
+            // Slow down towards the slowest feasible velocity: 0 when every b ≤ 0; with a
+            // moving obstacle approaching (b > 0), the escape velocity it needs.
+            let inner = closest_feasible(Vec2::zeros(), constraints).unwrap_or_else(Vec2::zeros);
+            Resolved { velocity: herd_core::geom::limit_norm_towards(inner, v, speed_limit), stopped: false }
+        }
+        Some(v) => Resolved { velocity: v, stopped: false },
         None => Resolved { velocity: Vec2::zeros(), stopped: true },
     }
 }

@@ -55,6 +55,8 @@ struct Entry {
     kind: Kind,
     aabb: Aabb2,
     sensing_box: Aabb2,
+    /// The obstacle's translation velocity over the step, m/s (zero when static).
+    velocity: Vec2,
 }
 
 /// The obstacles of one world, in world order, with the sensing range they were built for.
@@ -65,6 +67,8 @@ pub(crate) struct Shapes {
     normals: Vec<Vec2>,
     bounds: Option<Aabb2>,
     range_m: f64,
+    /// The fastest obstacle's speed, m/s (0 in a static world).
+    max_speed_mps: f64,
 }
 
 impl Shapes {
@@ -74,7 +78,11 @@ impl Shapes {
         self.range_m == range_m
             && self.bounds == Some(world.bounds())
             && self.entries.len() == world.obstacles().len()
-            && self.entries.iter().zip(world.obstacles()).all(|(e, o)| self.same(e, o.shape()))
+            && self
+                .entries
+                .iter()
+                .zip(world.obstacles())
+                .all(|(e, o)| e.velocity == o.velocity_mps() && self.same(e, o.shape()))
     }
 
     fn same(&self, e: &Entry, shape: &ObstacleShape) -> bool {
@@ -117,8 +125,15 @@ impl Shapes {
                     Kind::Polygon { start, len: points.len() }
                 }
             };
-            self.entries.push(Entry { kind, aabb: o.aabb(), sensing_box: o.aabb().loosened(range_m) });
+            let velocity = o.velocity_mps();
+            self.entries.push(Entry { kind, aabb: o.aabb(), sensing_box: o.aabb().loosened(range_m), velocity });
         }
+        self.max_speed_mps = world.max_obstacle_speed_mps();
+    }
+
+    /// The fastest obstacle's speed, m/s (0 in a static world).
+    pub fn max_speed_mps(&self) -> f64 {
+        self.max_speed_mps
     }
 
     /// Number of obstacles.
@@ -126,15 +141,15 @@ impl Shapes {
         self.entries.len()
     }
 
-    /// Calls `f` with the support of every obstacle closer to `p` than the sensing range, in
-    /// world order; the cheap box rejection first.
+    /// Calls `f` with the support and the velocity of every obstacle closer to `p` than the
+    /// sensing range, in world order; the cheap box rejection first.
     #[inline]
-    pub fn for_each_within(&self, p: Vec2, mut f: impl FnMut(Support)) {
+    pub fn for_each_within(&self, p: Vec2, mut f: impl FnMut(Support, Vec2)) {
         for e in &self.entries {
             if e.sensing_box.contains(p) {
                 let s = self.support(&e.kind, p);
                 if s.signed_m < self.range_m {
-                    f(s);
+                    f(s, e.velocity);
                 }
             }
         }
@@ -281,7 +296,7 @@ mod tests {
             prop_assert!(shapes.describes(&w, 100.0) && !shapes.describes(&w, 1.0));
             let p = Vec2::new(p.0, p.1);
             let mut seen = Vec::new();
-            shapes.for_each_within(p, |s| seen.push(s));
+            shapes.for_each_within(p, |s, _| seen.push(s));
             prop_assert_eq!(seen.len(), 1);
             let s = seen[0];
             prop_assert!((s.normal.norm() - 1.0).abs() < 1e-12);
@@ -307,12 +322,12 @@ mod tests {
         let mut shapes = Shapes::default();
         shapes.rebuild(&w, 1.0);
         let mut got = Vec::new();
-        shapes.for_each_within(Vec2::new(4.9, 0.1), |s| got.push(s));
+        shapes.for_each_within(Vec2::new(4.9, 0.1), |s, _| got.push(s));
         assert_eq!(got, vec![Support { normal: Vec2::new(0.0, 1.0), signed_m: 0.0 }]);
         let w = world(ObstacleShape::Circle { center: Vec2::new(1.0, 1.0), radius: 0.5 });
         shapes.rebuild(&w, 1.0);
         got.clear();
-        shapes.for_each_within(Vec2::new(1.0, 1.0), |s| got.push(s));
+        shapes.for_each_within(Vec2::new(1.0, 1.0), |s, _| got.push(s));
         assert_eq!(got, vec![Support { normal: Vec2::new(1.0, 0.0), signed_m: -0.5 }]);
     }
 }

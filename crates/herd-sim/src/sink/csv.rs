@@ -221,3 +221,53 @@ impl Sink for ReferenceCsv {
         self.0.commit()
     }
 }
+
+/// `obstacles.csv` (`t,id,x,y,rotation_deg`): where every moving obstacle is at each recorded
+/// time (its reference point: a circle's or rectangle's centre, a polygon's vertex mean; `id`
+/// the index i of `world.obstacles[i]`). Only for worlds with moving obstacles.
+#[derive(Debug)]
+pub struct ObstaclesCsv {
+    file: CsvFile,
+    moving: Vec<usize>,
+}
+
+impl ObstaclesCsv {
+    /// A sink writing `dir/obstacles.csv` for the obstacles `moving` (indices in
+    /// `world.obstacles`).
+    pub fn new(dir: &Path, moving: Vec<usize>) -> Self {
+        Self { file: CsvFile::new(dir, names::OBSTACLES_CSV), moving }
+    }
+}
+
+impl Sink for ObstaclesCsv {
+    fn name(&self) -> &str {
+        names::OBSTACLES_CSV
+    }
+
+    fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
+        self.file.open("t,id,x,y,rotation_deg")
+    }
+
+    fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
+        let obstacles = frame.world.obstacles();
+        self.file.rows(self.moving.iter(), |line, &i| {
+            let shape = obstacles[i].shape();
+            let p = shape.reference_point();
+            let rotation_deg = match shape {
+                herd_core::ObstacleShape::Rectangle { rotation_rad, .. } => rotation_rad.to_degrees(),
+                _ => 0.0,
+            };
+            line.push_str(frame.t_text);
+            line.push(',');
+            line.push_str(&i.to_string());
+            for x in [p.x, p.y, rotation_deg] {
+                line.push(',');
+                push_fixed(line, x, STATE_DECIMALS);
+            }
+        })
+    }
+
+    fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
+        self.file.commit()
+    }
+}

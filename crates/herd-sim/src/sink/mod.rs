@@ -25,7 +25,7 @@ use crate::outcome::Outcome;
 use crate::run::RunMode;
 use crate::scenario::LoadedScenario;
 use crate::summary::RunSummary;
-use herd_core::{Mesh, ReferenceSample, ReferenceTrajectory, Vec2};
+use herd_core::{Mesh, ReferenceSample, ReferenceTrajectory, Vec2, World};
 use herd_followers::{Coverage, FollowerLocation};
 use std::path::{Path, PathBuf};
 
@@ -46,6 +46,8 @@ pub mod names {
     pub const PATHS_CSV: &str = "paths.csv";
     /// One row per replan (`t,version,head_x,head_y,reason`).
     pub const REPLANS_CSV: &str = "replans.csv";
+    /// Moving obstacles at every recorded time (`t,id,x,y,rotation_deg`), when any moves.
+    pub const OBSTACLES_CSV: &str = "obstacles.csv";
     /// The resolved scenario, every default filled in.
     pub const SCENARIO_TOML: &str = "scenario.toml";
     /// The outcome and aggregate metrics; written last.
@@ -66,6 +68,7 @@ pub mod names {
         PATH_CSV,
         PATHS_CSV,
         REPLANS_CSV,
+        OBSTACLES_CSV,
         PATH_SVG,
         SCENARIO_TOML,
         SNAPSHOTS_SVG,
@@ -134,6 +137,8 @@ pub struct Frame<'a> {
     pub reference: &'a ReferenceSample,
     /// The metrics at this time (the row of `metrics.csv`).
     pub metrics: &'a MetricsRow,
+    /// The world at this time (moving obstacles where they are).
+    pub world: &'a World,
 }
 
 /// What a sink learns when the run has ended.
@@ -181,6 +186,18 @@ pub fn standard_sinks(scenario: &LoadedScenario, mode: RunMode, out_dir: &Path) 
     }
     sinks.push(Box::new(csv::MetricsCsv::new(out_dir)));
     sinks.push(Box::new(csv::ReferenceCsv::new(out_dir)));
+    let moving: Vec<usize> = scenario
+        .config
+        .world
+        .obstacles
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.velocity_mps.is_some() || o.track.is_some())
+        .map(|(i, _)| i)
+        .collect();
+    if !moving.is_empty() {
+        sinks.push(Box::new(csv::ObstaclesCsv::new(out_dir, moving)));
+    }
     sinks.push(Box::new(RunFiles::new(out_dir)));
     if output.figures || output.replay {
         sinks.push(Box::new(FigureSink::new(out_dir, output.figures, output.replay)));
