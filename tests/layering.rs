@@ -37,6 +37,11 @@ fn layer_crates_depend_on_core_only() {
                 assert!(extra.is_empty(), "{name} may depend on herd-core only, found {extra:?}");
             }
             "herd-sim" => {}
+            // The Python bindings: a leaf over herd-sim (herd-core for its `Vec2`).
+            "herd-py" => {
+                let extra: Vec<_> = deps.iter().filter(|d| *d != "herd-sim" && *d != "herd-core").collect();
+                assert!(extra.is_empty(), "herd-py binds herd-sim only, found {extra:?}");
+            }
             other => panic!("unknown crate {other}: add it to the layering rules in docs/ARCHITECTURE.md and here"),
         }
         seen.insert(name);
