@@ -46,7 +46,7 @@ def counts_during(call: object) -> tuple[int, float]:
 
 def test_simulation_run_releases_the_gil() -> None:
     sim = sh.Simulation(sh.Scenario.from_file(CROWD))
-    during, elapsed = counts_during(lambda: sim.run(until_s=1.0))
+    during, elapsed = counts_during(lambda: sim.run(until_s=4.0))
     assert elapsed > 0.1
     # Holding the GIL, the counter would advance only at the interpreter's switch interval
     # (every 5 ms at best, a few hundred counts); released, it counts millions per second.
@@ -54,12 +54,12 @@ def test_simulation_run_releases_the_gil() -> None:
 
 
 def test_module_run_and_step_release_the_gil(tmp_path: Path) -> None:
-    scenario = sh.Scenario.from_file(CROWD).with_overrides({"sim.t_max_s": 1.0, "output.figures": False,
+    scenario = sh.Scenario.from_file(CROWD).with_overrides({"sim.t_max_s": 3.0, "output.figures": False,
                                                             "output.replay": False})
     during, elapsed = counts_during(lambda: sh.run(scenario, tmp_path / "crowd"))
     assert elapsed > 0.1 and during > 20_000 * elapsed, (during, elapsed)
     sim = sh.Simulation(scenario)
-    during, elapsed = counts_during(lambda: sim.step(500))
+    during, elapsed = counts_during(lambda: sim.step(3000))
     assert elapsed > 0.1 and during > 20_000 * elapsed, (during, elapsed)
 
 
@@ -109,17 +109,21 @@ def test_ctrl_c_stops_module_run_within_0_2_s(tmp_path: Path) -> None:
 def test_a_second_thread_cannot_touch_a_running_simulation() -> None:
     sim = sh.Simulation(sh.Scenario.from_file(CROWD))
     seen: list[BaseException] = []
+    done = threading.Event()
 
     def poke() -> None:
-        time.sleep(0.2)
-        try:
-            sim.followers
-        except RuntimeError as e:
-            seen.append(e)
+        while not done.is_set():
+            try:
+                sim.followers
+            except RuntimeError as e:
+                seen.append(e)
+                return
+            time.sleep(0.005)
 
     other = threading.Thread(target=poke)
     other.start()
-    sim.run(until_s=1.0)
+    sim.run(until_s=4.0)
+    done.set()
     other.join()
     assert seen and "borrowed" in str(seen[0])
     assert sim.followers.shape == (2000, 2)  # and the run itself is fine

@@ -28,7 +28,9 @@ create_exception!(
 );
 
 /// `err` and its causes, outermost first, joined by ": "; a cause whose text is already in
-/// the message is left out (the CLI's `error_chain`).
+/// the message is left out. The CLI's `error_chain` (src/main.rs) word for word, on
+/// purpose: its text is the contract (python/tests checks the two agree on every bad
+/// scenario). One shared function in herd-sim would serve both.
 pub(crate) fn error_chain(err: &dyn std::error::Error) -> String {
     let mut out = err.to_string();
     let mut cause = err.source();
