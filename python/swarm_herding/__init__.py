@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 #: The CSV tables a run folder may hold (``herd run`` writes each when it applies).
-RUN_TABLES = ("leaders", "followers", "metrics", "reference", "path", "paths", "replans")
+RUN_TABLES = ("leaders", "followers", "metrics", "reference", "path", "paths", "replans", "obstacles")
 
 
 def _column(values: List[str]) -> "np.ndarray[Any, Any]":
@@ -76,8 +76,8 @@ def load_run(out_dir: Union[str, "os.PathLike[str]"]) -> Dict[str, Any]:
     """The tables of a run folder written by ``herd run`` or ``run()``.
 
     Returns a dict from table name (``leaders``, ``followers``, ``metrics``, ``reference``,
-    ``path``, ``paths``, ``replans``: the CSV files present, without ``.csv``) to the table:
-    a pandas DataFrame when pandas can be imported, else a dict of column name to NumPy
+    ``path``, ``paths``, ``replans``, ``obstacles``: the CSV files present, without ``.csv``)
+    to the table: a pandas DataFrame when pandas can be imported, else a dict of column name to NumPy
     array (int64 for whole-number columns, float64 for numbers, str otherwise). Column
     names are the files' (README, "Output columns"). Raises FileNotFoundError when the
     folder holds no summary.json (no complete run).
