@@ -29,3 +29,9 @@ def test_example_runs(name: str, args: list[str], tmp_path: Path) -> None:
         except ImportError:
             return
         assert (tmp_path / "quickstart.png").is_file()
+        try:
+            import PIL  # noqa: F401
+        except ImportError:
+            return
+        gif = (tmp_path / "quickstart.gif").read_bytes()
+        assert gif[:6] in (b"GIF87a", b"GIF89a") and len(gif) > 1000
