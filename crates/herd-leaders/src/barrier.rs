@@ -160,31 +160,27 @@ impl<'a> BarrierFilter<'a> {
     /// `position`; `None` if some condition still fails after [`PROJECTION_PASSES`] passes.
     fn project(&self, position: Vec2, velocity: Vec2) -> Option<Vec2> {
         let params = self.params;
+        let obstacles = self.world.obstacles();
         let mut v = velocity;
-        {
-            let mut feasible = false;
-            for pass in 0..=PROJECTION_PASSES {
-                let project = pass < PROJECTION_PASSES;
-                let mut violated = false;
-                let obstacles = self.world.obstacles();
-                self.world.for_each_within(position, params.sensing_range_m, |c| {
-                    let b = barrier_bound_mps(&c, position, obstacles[c.obstacle].velocity_mps(), params);
-                    let vn = v.dot(&c.normal_outward);
-                    if vn < b {
-                        violated = true;
-                        if project {
-                            let aim = b + AIM_INSIDE * (v.norm() + b.abs());
-                            v += (aim - vn) * c.normal_outward;
-                        }
+        for pass in 0..=PROJECTION_PASSES {
+            let project = pass < PROJECTION_PASSES;
+            let mut violated = false;
+            self.world.for_each_within(position, params.sensing_range_m, |c| {
+                let b = barrier_bound_mps(&c, position, obstacles[c.obstacle].velocity_mps(), params);
+                let vn = v.dot(&c.normal_outward);
+                if vn < b {
+                    violated = true;
+                    if project {
+                        let aim = b + AIM_INSIDE * (v.norm() + b.abs());
+                        v += (aim - vn) * c.normal_outward;
                     }
-                });
-                if !violated {
-                    feasible = true;
-                    break;
                 }
+            });
+            if !violated {
+                return Some(v);
             }
-            feasible.then_some(v)
         }
+        None
     }
 }
 
