@@ -29,7 +29,7 @@ pub enum ShapeKind {
     Circle,
     /// `center`, `half_extents`, optional `rotation_deg` (default 0).
     Rectangle,
-    /// `points`: a convex polygon, either orientation.
+    /// `points`: a simple polygon (no two edges cross), convex or not, either orientation.
     Polygon,
 }
 
@@ -54,7 +54,7 @@ pub struct ObstacleConfig {
     /// Rotation (rectangle), degrees counter-clockwise; default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_deg: Option<f64>,
-    /// Vertices (polygon), convex, clockwise or counter-clockwise.
+    /// Vertices (polygon), simple, convex or not, clockwise or counter-clockwise.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "crate::exact::opt_pairs")]
     pub points: Option<Vec<[f64; 2]>>,
     /// A moving obstacle: constant velocity `[vx, vy]`, m/s; the shape as written is where it
@@ -387,14 +387,14 @@ mod tests {
                 radius: None,
                 half_extents: None,
                 rotation_deg: None,
-                points: Some(vec![[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]]),
+                points: Some(vec![[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]]),
                 velocity_mps: None,
                 track: None,
             }],
         };
         let err = cfg.build().unwrap_err();
         assert_eq!(err.key, "obstacles[0].points");
-        assert!(err.message.contains("convex"));
+        assert!(err.message.contains("edge 0 (points 0→1) and edge 2 (points 2→3) meet at (1, 1)"), "{err}");
     }
 
     #[test]

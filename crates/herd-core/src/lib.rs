@@ -52,6 +52,7 @@ pub mod error;
 pub mod exact;
 pub mod geom;
 pub mod planner;
+pub mod polygon;
 pub mod reference;
 pub mod rng;
 pub mod world;

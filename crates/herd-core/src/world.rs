@@ -1,4 +1,11 @@
-//! The world: rectangular bounds and convex obstacles, with exact geometric queries.
+//! The world: rectangular bounds and obstacles (circles, rotated rectangles, simple polygons,
+//! convex or not), with exact geometric queries.
+//!
+//! A non-convex polygon is split into strictly convex pieces ([`Obstacle::convex_parts`],
+//! MATH.md §10.8): distances, contacts and inside tests are exact for the whole polygon
+//! (distance from outside = least distance to a piece; inside, the nearest point of the
+//! polygon's own edges), while the safety filters take one condition per convex piece
+//! ([`World::for_each_part_within`]), which is what their proofs need.
 //!
 //! Obstacle geometry is delegated to `parry2d-f64`. Since parry 0.26 its math types are glam
 //! (`DVec2`, `Pose2`); this module is the one boundary where the project's nalgebra [`Vec2`]
@@ -6,6 +13,7 @@
 
 use crate::error::Short;
 use crate::geom::{Aabb2, Vec2, cross, signed_area};
+use crate::polygon::{self, MAX_POLYGON_POINTS, NotSimple};
 use parry2d_f64::math::{Pose, Vector as GVec};
 use parry2d_f64::query;
 use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, Segment, Shape};
@@ -43,7 +51,8 @@ pub enum WorldError {
         /// offending value
         value: f64,
     },
-    /// A polygon that is not convex, has fewer than 3 points, or has (nearly) zero area.
+    /// A polygon that is not simple, has fewer than 3 or too many points, or has (nearly) zero
+    /// area.
     #[error("polygon is {reason}")]
     BadPolygon {
         /// why it was rejected
@@ -73,15 +82,36 @@ pub enum PolygonDefect {
     /// Rejected as degenerate by the geometry library.
     #[error("degenerate")]
     Degenerate,
-    /// A corner that does not turn strictly left (after orienting counter-clockwise).
-    #[error("not strictly convex at point {index} ({}, {})", Short(*x), Short(*y))]
-    NotStrictlyConvex {
-        /// Index of the corner, 0-based, in counter-clockwise order.
+    /// Two consecutive points are the same point.
+    #[error("not simple: points {index} and {next} are the same point")]
+    RepeatedPoint {
+        /// Index of the first of the two, 0-based, as given.
         index: usize,
-        /// x of the corner, metres.
+        /// Index of the second (the one after, 0 after the last).
+        next: usize,
+    },
+    /// Two edges cross or touch: the polygon is not simple (edge k runs from point k to
+    /// point k + 1, the last back to point 0; indices as given).
+    #[error("self-intersecting: edge {edge_a} (points {edge_a}→{}) and edge {edge_b} (points {edge_b}→{}) meet at ({}, {})", (edge_a + 1) % points, (edge_b + 1) % points, Short(*x), Short(*y))]
+    SelfIntersecting {
+        /// The first edge, 0-based.
+        edge_a: usize,
+        /// The second edge, 0-based.
+        edge_b: usize,
+        /// Number of points of the polygon.
+        points: usize,
+        /// x where they meet, metres.
         x: f64,
-        /// y of the corner, metres.
+        /// y where they meet, metres.
         y: f64,
+    },
+    /// More points than a non-convex polygon may have.
+    #[error("given by {points} points; a non-convex polygon may have at most {max}")]
+    TooManyPoints {
+        /// How many points were given.
+        points: usize,
+        /// The limit ([`crate::polygon::MAX_POLYGON_POINTS`]).
+        max: usize,
     },
 }
 
@@ -104,9 +134,10 @@ pub enum ObstacleShape {
         /// Rotation about the centre, radians, counter-clockwise.
         rotation_rad: f64,
     },
-    /// A convex polygon, stored counter-clockwise.
+    /// A simple polygon, convex or not, stored counter-clockwise.
     Polygon {
-        /// Vertices, counter-clockwise, no three collinear.
+        /// Vertices, counter-clockwise, no two edges meeting except consecutive ones at
+        /// their shared point.
         points: Vec<Vec2>,
     },
 }
@@ -179,12 +210,76 @@ impl ObstacleContact {
     }
 }
 
-/// One convex obstacle with its parry shape and bounding box.
+/// One convex part of an obstacle: its parry shape, pose and bounding box.
+#[derive(Clone, Debug)]
+struct Convex {
+    parry: ParryShape,
+    pose: Pose,
+    aabb: Aabb2,
+}
+
+impl Convex {
+    fn polygon(points: &[Vec2]) -> Result<Self, WorldError> {
+        let poly = ConvexPolygon::from_convex_polyline_unmodified(points.iter().map(|p| to_glam(*p)).collect())
+            .ok_or(WorldError::BadPolygon { reason: PolygonDefect::Degenerate })?;
+        Ok(Self { parry: ParryShape::Polygon(poly), pose: Pose::new(GVec::new(0.0, 0.0), 0.0), aabb: aabb_of(points) })
+    }
+
+    /// Nearest boundary point of this part and whether `p` is inside it.
+    fn project(&self, p: Vec2) -> (Vec2, bool) {
+        let proj = self.parry.as_shape().project_point(&self.pose, to_glam(p), false);
+        (from_glam(proj.point), proj.is_inside)
+    }
+
+    fn contact(&self, p: Vec2, index: usize, fallback: impl Fn(Vec2) -> Vec2) -> ObstacleContact {
+        let (point, is_inside) = self.project(p);
+        let offset = p - point;
+        let dist = offset.norm();
+        let normal_outward = if is_inside {
+            // p is inside: the nearest boundary point lies in the outward direction.
+            if dist > 1e-12 { (point - p) / dist } else { fallback(p) }
+        } else if dist > 1e-12 {
+            offset / dist
+        } else {
+            fallback(p)
+        };
+        ObstacleContact {
+            obstacle: index,
+            point,
+            distance: if is_inside { 0.0 } else { dist },
+            normal_outward,
+            inside: is_inside,
+        }
+    }
+
+    fn distance(&self, p: Vec2) -> f64 {
+        self.parry.as_shape().distance_to_point(&self.pose, to_glam(p), true)
+    }
+
+    fn contains(&self, p: Vec2) -> bool {
+        self.parry.as_shape().contains_point(&self.pose, to_glam(p))
+    }
+
+    fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
+        let seg = Segment::new(to_glam(a), to_glam(b));
+        let identity = Pose::new(GVec::new(0.0, 0.0), 0.0);
+        match query::distance(&identity, &seg, &self.pose, self.parry.as_shape()) {
+            Ok(d) => d.distance,
+            // Every pair used here is supported by parry; fall back to sampling if not.
+            Err(_) => sample_segment_distance(a, b, |q| self.distance(q)),
+        }
+    }
+}
+
+/// One obstacle: its exact shape and the convex parts its queries run on (one part for a
+/// circle, a rectangle or a strictly convex polygon; the pieces of a non-convex polygon).
 #[derive(Clone, Debug)]
 pub struct Obstacle {
     shape: ObstacleShape,
-    parry: ParryShape,
-    pose: Pose,
+    parts: Vec<Convex>,
+    /// The pieces as shapes (counter-clockwise strictly convex polygons); empty when the
+    /// obstacle is convex (its one part is `shape`).
+    piece_shapes: Vec<ObstacleShape>,
     aabb: Aabb2,
     centroid: Vec2,
     /// Translation velocity over the current step, m/s (zero for a static obstacle).
@@ -192,18 +287,24 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// Builds an obstacle, checking the shape (positive sizes, convex non-degenerate polygon).
-    /// Polygons may be given in either orientation; they are stored counter-clockwise.
+    /// Builds an obstacle, checking the shape (positive sizes; a polygon simple with non-zero
+    /// area; a non-convex one is split into convex pieces). Polygons may be given in either
+    /// orientation; they are stored counter-clockwise.
     pub fn new(shape: ObstacleShape) -> Result<Self, WorldError> {
         match shape {
             ObstacleShape::Circle { center, radius } => {
                 finite(&[center])?;
                 positive("radius", radius)?;
                 let r = Vec2::new(radius, radius);
+                let aabb = Aabb2::new(center - r, center + r);
                 Ok(Self {
-                    parry: ParryShape::Ball(Ball::new(radius)),
-                    pose: Pose::new(to_glam(center), 0.0),
-                    aabb: Aabb2::new(center - r, center + r),
+                    parts: vec![Convex {
+                        parry: ParryShape::Ball(Ball::new(radius)),
+                        pose: Pose::new(to_glam(center), 0.0),
+                        aabb,
+                    }],
+                    piece_shapes: Vec::new(),
+                    aabb,
                     centroid: center,
                     shape: ObstacleShape::Circle { center, radius },
                     velocity: Vec2::zeros(),
@@ -218,10 +319,15 @@ impl Obstacle {
                 }
                 let shape = ObstacleShape::Rectangle { center, half_extents, rotation_rad };
                 let corners = rectangle_corners(center, half_extents, rotation_rad);
+                let aabb = aabb_of(&corners);
                 Ok(Self {
-                    parry: ParryShape::Cuboid(Cuboid::new(to_glam(half_extents))),
-                    pose: Pose::new(to_glam(center), rotation_rad),
-                    aabb: aabb_of(&corners),
+                    parts: vec![Convex {
+                        parry: ParryShape::Cuboid(Cuboid::new(to_glam(half_extents))),
+                        pose: Pose::new(to_glam(center), rotation_rad),
+                        aabb,
+                    }],
+                    piece_shapes: Vec::new(),
+                    aabb,
                     centroid: center,
                     shape,
                     velocity: Vec2::zeros(),
@@ -229,14 +335,20 @@ impl Obstacle {
             }
             ObstacleShape::Polygon { points } => {
                 finite(&points)?;
-                let points = convex_ccw(points)?;
+                let points = simple_ccw(points)?;
                 let centroid = points.iter().sum::<Vec2>() / points.len() as f64;
-                let poly = ConvexPolygon::from_convex_polyline_unmodified(points.iter().map(|p| to_glam(*p)).collect())
-                    .ok_or(WorldError::BadPolygon { reason: PolygonDefect::Degenerate })?;
+                let aabb = aabb_of(&points);
+                let (parts, piece_shapes) = if crate::geom::is_strictly_convex_ccw(&points) {
+                    (vec![Convex::polygon(&points)?], Vec::new())
+                } else {
+                    let pieces = polygon::convex_pieces(&points);
+                    let parts = pieces.iter().map(|p| Convex::polygon(p)).collect::<Result<Vec<_>, _>>()?;
+                    (parts, pieces.into_iter().map(|points| ObstacleShape::Polygon { points }).collect())
+                };
                 Ok(Self {
-                    parry: ParryShape::Polygon(poly),
-                    pose: Pose::new(GVec::new(0.0, 0.0), 0.0),
-                    aabb: aabb_of(&points),
+                    parts,
+                    piece_shapes,
+                    aabb,
                     centroid,
                     shape: ObstacleShape::Polygon { points },
                     velocity: Vec2::zeros(),
@@ -248,6 +360,19 @@ impl Obstacle {
     /// The obstacle's geometric description.
     pub fn shape(&self) -> &ObstacleShape {
         &self.shape
+    }
+
+    /// True for a circle, a rectangle or a strictly convex polygon; false for a polygon
+    /// split into pieces.
+    pub fn is_convex(&self) -> bool {
+        self.piece_shapes.is_empty()
+    }
+
+    /// The convex parts whose union is the obstacle: the shape itself when it is convex, the
+    /// pieces (counter-clockwise, strictly convex polygons) of a non-convex polygon. The
+    /// safety filters take one condition per part.
+    pub fn convex_parts(&self) -> &[ObstacleShape] {
+        if self.piece_shapes.is_empty() { std::slice::from_ref(&self.shape) } else { &self.piece_shapes }
     }
 
     /// The velocity at which the obstacle translates over the current step, world frame, m/s
@@ -263,10 +388,31 @@ impl Obstacle {
         Ok(self)
     }
 
-    /// The same obstacle moved by `offset` (same velocity).
+    /// The same obstacle moved by `offset` (same velocity; a non-convex polygon keeps its
+    /// pieces, moved, rather than being split again).
     pub fn translated(&self, offset: Vec2) -> Result<Self, WorldError> {
         let velocity = self.velocity;
-        Obstacle::new(self.shape.translated(offset))?.with_velocity(velocity)
+        if self.piece_shapes.is_empty() {
+            return Obstacle::new(self.shape.translated(offset))?.with_velocity(velocity);
+        }
+        finite(&[offset])?;
+        let piece_shapes: Vec<ObstacleShape> = self.piece_shapes.iter().map(|s| s.translated(offset)).collect();
+        let parts = piece_shapes
+            .iter()
+            .map(|s| match s {
+                ObstacleShape::Polygon { points } => Convex::polygon(points),
+                _ => unreachable!("pieces are polygons"),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let moved = Aabb2::new(self.aabb.min + offset, self.aabb.max + offset);
+        Ok(Self {
+            shape: self.shape.translated(offset),
+            parts,
+            piece_shapes,
+            aabb: moved,
+            centroid: self.centroid + offset,
+            velocity,
+        })
     }
 
     /// Axis-aligned bounding box.
@@ -274,48 +420,75 @@ impl Obstacle {
         self.aabb
     }
 
-    /// Nearest boundary point, distance and outward direction from `p`.
+    /// Nearest boundary point, distance and outward direction from `p`, exact for the whole
+    /// obstacle (for a non-convex polygon, not for one of its pieces).
     pub fn contact(&self, p: Vec2, index: usize) -> ObstacleContact {
-        let proj = self.parry.as_shape().project_point(&self.pose, to_glam(p), false);
-        let point = from_glam(proj.point);
-        let offset = p - point;
-        let dist = offset.norm();
-        let normal_outward = if proj.is_inside {
-            // p is inside: the nearest boundary point lies in the outward direction.
-            if dist > 1e-12 { (point - p) / dist } else { self.fallback_normal(p) }
-        } else if dist > 1e-12 {
-            offset / dist
-        } else {
-            self.fallback_normal(p)
-        };
-        ObstacleContact {
-            obstacle: index,
-            point,
-            distance: if proj.is_inside { 0.0 } else { dist },
-            normal_outward,
-            inside: proj.is_inside,
+        let fallback = |q: Vec2| self.fallback_normal(q);
+        if self.piece_shapes.is_empty() {
+            return self.parts[0].contact(p, index, fallback);
+        }
+        if self.contains(p) {
+            // Inside: the nearest point of the polygon's own edges (not of a piece's diagonal).
+            let ObstacleShape::Polygon { points } = &self.shape else { unreachable!("pieces belong to polygons") };
+            let n = points.len();
+            let (mut best, mut edge) = ((f64::INFINITY, p), 0);
+            for k in 0..n {
+                let q = closest_on_segment(points[k], points[(k + 1) % n], p);
+                let d2 = (q - p).norm_squared();
+                if d2 < best.0 {
+                    (best, edge) = ((d2, q), k);
+                }
+            }
+            let dist = best.0.sqrt();
+            let normal_outward = if dist > 1e-12 {
+                (best.1 - p) / dist
+            } else {
+                outward_edge_normal(points[edge], points[(edge + 1) % n])
+            };
+            return ObstacleContact { obstacle: index, point: best.1, distance: 0.0, normal_outward, inside: true };
+        }
+        let mut best: Option<ObstacleContact> = None;
+        for part in &self.parts {
+            let c = part.contact(p, index, fallback);
+            if best.is_none_or(|b| c.distance < b.distance) {
+                best = Some(c);
+            }
+        }
+        best.expect("a polygon has at least one piece")
+    }
+
+    /// The contact of each convex part with `p` whose distance is below `range_m` (cheap box
+    /// rejection first): for a convex obstacle its [`Obstacle::contact`], for a non-convex one
+    /// each piece's own (a piece's nearest point may lie on a diagonal inside the polygon).
+    pub fn for_each_part_within(&self, p: Vec2, index: usize, range_m: f64, mut f: impl FnMut(ObstacleContact)) {
+        let fallback = |q: Vec2| self.fallback_normal(q);
+        for part in &self.parts {
+            if !part.aabb.loosened(range_m).contains(p) {
+                continue;
+            }
+            let c = part.contact(p, index, fallback);
+            if c.distance < range_m {
+                f(c);
+            }
         }
     }
 
     /// Distance from `p` to the obstacle (0 inside).
     pub fn distance(&self, p: Vec2) -> f64 {
-        self.parry.as_shape().distance_to_point(&self.pose, to_glam(p), true)
+        self.parts.iter().map(|part| part.distance(p)).fold(f64::INFINITY, f64::min)
     }
 
     /// True when `p` is inside or on the obstacle.
     pub fn contains(&self, p: Vec2) -> bool {
-        self.parry.as_shape().contains_point(&self.pose, to_glam(p))
+        match self.parts.as_slice() {
+            [one] => one.contains(p),
+            parts => parts.iter().any(|part| part.aabb.contains(p) && part.contains(p)),
+        }
     }
 
     /// Distance between the segment `[a, b]` and the obstacle (0 when they touch).
     pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
-        let seg = Segment::new(to_glam(a), to_glam(b));
-        let identity = Pose::new(GVec::new(0.0, 0.0), 0.0);
-        match query::distance(&identity, &seg, &self.pose, self.parry.as_shape()) {
-            Ok(d) => d.distance,
-            // Every pair used here is supported by parry; fall back to sampling if not.
-            Err(_) => sample_segment_distance(a, b, |q| self.distance(q)),
-        }
+        self.parts.iter().map(|part| part.segment_distance(a, b)).fold(f64::INFINITY, f64::min)
     }
 
     /// The outline as a closed polygon (a circle as a `segments`-gon), for drawing.
@@ -335,7 +508,8 @@ impl Obstacle {
     }
 
     /// The boundary of the obstacle grown by `margin` (its Minkowski sum with a disk), as a
-    /// closed polygon for drawing; corners are rounded with `arc_segments` per quarter turn.
+    /// closed polygon for drawing; convex corners are rounded with `arc_segments` per quarter
+    /// turn, reflex corners mitred.
     pub fn inflated_outline(&self, margin: f64, arc_segments: usize) -> Vec<Vec2> {
         match &self.shape {
             ObstacleShape::Circle { center, radius } => {
@@ -353,6 +527,11 @@ impl Obstacle {
                     let next = poly[(i + 1) % n];
                     let n_in = outward_edge_normal(prev, cur);
                     let n_out = outward_edge_normal(cur, next);
+                    if cross(cur - prev, next - cur) < 0.0 {
+                        // A reflex corner: the two offset edges meet at the mitre point.
+                        out.push(cur + margin * (n_in + n_out) / (1.0 + n_in.dot(&n_out)).max(1e-9));
+                        continue;
+                    }
                     let a0 = n_in.y.atan2(n_in.x);
                     let mut a1 = n_out.y.atan2(n_out.x);
                     while a1 < a0 {
@@ -373,6 +552,12 @@ impl Obstacle {
         let d = p - self.centroid;
         if d.norm() > 1e-12 { d.normalize() } else { Vec2::new(1.0, 0.0) }
     }
+}
+
+fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> Vec2 {
+    let e = b - a;
+    let t = ((p - a).dot(&e) / e.norm_squared()).clamp(0.0, 1.0);
+    a + e * t
 }
 
 fn outward_edge_normal(a: Vec2, b: Vec2) -> Vec2 {
@@ -414,30 +599,40 @@ fn aabb_of(points: &[Vec2]) -> Aabb2 {
     Aabb2::new(min, max)
 }
 
-/// Checks a polygon is convex and non-degenerate; returns it counter-clockwise.
-fn convex_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
+/// Checks a polygon is simple and non-degenerate; returns it counter-clockwise.
+fn simple_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
     if points.len() < 3 {
         return Err(WorldError::BadPolygon { reason: PolygonDefect::TooFewPoints { points: points.len() } });
     }
+    if points.len() > MAX_POLYGON_POINTS && !crate::geom::is_strictly_convex_ccw(&points) {
+        return Err(WorldError::BadPolygon {
+            reason: PolygonDefect::TooManyPoints { points: points.len(), max: MAX_POLYGON_POINTS },
+        });
+    }
     let area = signed_area(&points);
     let scale = aabb_of(&points).extents().norm_squared().max(f64::MIN_POSITIVE);
+    let zero_area = WorldError::BadPolygon { reason: PolygonDefect::ZeroArea { area_m2: area } };
+    // Points all on one line fold back on themselves; call that zero area, not a crossing.
+    let far = points.iter().copied().max_by(|a, b| (a - points[0]).norm().total_cmp(&(b - points[0]).norm()));
+    let far = far.unwrap_or(points[0]) - points[0];
+    if points.iter().all(|p| cross(far, p - points[0]).abs() <= 1e-9 * scale) {
+        return Err(zero_area);
+    }
+    // Indices in errors are those of the points as given.
+    let n = points.len();
+    polygon::check_simple(&points).map_err(|e| WorldError::BadPolygon {
+        reason: match e {
+            NotSimple::RepeatedPoint { index } => PolygonDefect::RepeatedPoint { index, next: (index + 1) % n },
+            NotSimple::Crossing { a, b, at } => {
+                PolygonDefect::SelfIntersecting { edge_a: a, edge_b: b, points: n, x: at.x, y: at.y }
+            }
+        },
+    })?;
     if area.abs() <= 1e-9 * scale {
-        return Err(WorldError::BadPolygon { reason: PolygonDefect::ZeroArea { area_m2: area } });
+        return Err(zero_area);
     }
     if area < 0.0 {
         points.reverse();
-    }
-    let n = points.len();
-    for i in 0..n {
-        let a = points[(i + n - 1) % n];
-        let b = points[i];
-        let c = points[(i + 1) % n];
-        let turn = cross(b - a, c - b);
-        if turn <= 1e-12 * scale {
-            return Err(WorldError::BadPolygon {
-                reason: PolygonDefect::NotStrictlyConvex { index: i, x: b.x, y: b.y },
-            });
-        }
     }
     Ok(points)
 }
@@ -524,6 +719,18 @@ impl World {
         }
     }
 
+    /// Calls `f` with the contact of every convex part (see [`Obstacle::convex_parts`])
+    /// closer to `p` than `range_m`, in obstacle order, each naming its obstacle. For convex
+    /// obstacles the same as [`World::for_each_within`]; the safety filters use this, one
+    /// condition per part. Allocates nothing.
+    pub fn for_each_part_within(&self, p: Vec2, range_m: f64, mut f: impl FnMut(ObstacleContact)) {
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if o.aabb.loosened(range_m).contains(p) {
+                o.for_each_part_within(p, i, range_m, &mut f);
+            }
+        }
+    }
+
     /// True when `p` lies inside (or on) any obstacle.
     pub fn in_obstacle(&self, p: Vec2) -> bool {
         self.obstacles.iter().any(|o| o.aabb.contains(p) && o.contains(p))
@@ -545,22 +752,18 @@ impl World {
     }
 
     /// The gap between obstacles `i` and `j`: the distance between their closest points
-    /// (0 when they touch), from alternating projections started at `near` (they converge to
-    /// the closest pair of two convex sets), metres.
+    /// (0 when they touch), metres: the least gap between a convex part of one and of the
+    /// other, each from alternating projections started at `near` (they converge to the
+    /// closest pair of two convex sets).
     pub fn gap_between(&self, i: usize, j: usize, near: Vec2) -> f64 {
         let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
-        let mut pb = b.contact(near, j).point;
-        let mut pa = a.contact(pb, i).point;
-        for _ in 0..64 {
-            let nb = b.contact(pa, j).point;
-            let na = a.contact(nb, i).point;
-            let moved = (na - pa).norm() + (nb - pb).norm();
-            (pa, pb) = (na, nb);
-            if moved < 1e-12 {
-                break;
+        let mut best = f64::INFINITY;
+        for pa in &a.parts {
+            for pb in &b.parts {
+                best = best.min(convex_gap(pa, pb, near));
             }
         }
-        if a.contains(pb) || b.contains(pa) { 0.0 } else { (pa - pb).norm() }
+        best
     }
 
     /// How deep the segment `[a, b]` reaches into the obstacles: the largest depth
@@ -580,25 +783,26 @@ impl World {
                 let p = a + t * (b - a);
                 -o.contact(p, i).signed_distance(p)
             };
-            const INV_PHI: f64 = 0.618_033_988_749_894_9;
-            let (mut lo, mut hi) = (0.0f64, 1.0f64);
-            let (mut x1, mut x2) = (hi - INV_PHI * (hi - lo), lo + INV_PHI * (hi - lo));
-            let (mut f1, mut f2) = (depth(x1), depth(x2));
-            while hi - lo > 1e-9 {
-                // Maximise the depth (minimise the convex signed distance).
-                if f1 > f2 {
-                    hi = x2;
-                    (x2, f2) = (x1, f1);
-                    x1 = hi - INV_PHI * (hi - lo);
-                    f1 = depth(x1);
-                } else {
-                    lo = x1;
-                    (x1, f1) = (x2, f2);
-                    x2 = lo + INV_PHI * (hi - lo);
-                    f2 = depth(x2);
+            let d = if o.is_convex() {
+                let t = deepest_along(depth);
+                depth(t).max(depth(0.0)).max(depth(1.0))
+            } else {
+                // The depth into a non-convex polygon need not have one maximum: take the
+                // deepest point of the segment in each convex piece, measured in the polygon.
+                let mut d = depth(0.0).max(depth(1.0));
+                for part in &o.parts {
+                    if part.segment_distance(a, b) > 0.0 {
+                        continue;
+                    }
+                    let t = deepest_along(|t| {
+                        let p = a + t * (b - a);
+                        let (q, inside) = part.project(p);
+                        if inside { (q - p).norm() } else { -(q - p).norm() }
+                    });
+                    d = d.max(depth(t));
                 }
-            }
-            let d = depth(0.5 * (lo + hi)).max(depth(0.0)).max(depth(1.0));
+                d
+            };
             if d > best.0 {
                 best = (d, Some(i));
             }
@@ -611,6 +815,46 @@ impl World {
     pub fn segment_is_clear(&self, a: Vec2, b: Vec2, clearance_m: f64) -> bool {
         self.bounds.contains(a) && self.bounds.contains(b) && self.segment_distance(a, b) >= clearance_m
     }
+}
+
+/// Where on [0, 1] the concave `depth` is largest, by golden-section search to 1e-9.
+fn deepest_along(depth: impl Fn(f64) -> f64) -> f64 {
+    const INV_PHI: f64 = 0.618_033_988_749_894_9;
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let (mut x1, mut x2) = (hi - INV_PHI * (hi - lo), lo + INV_PHI * (hi - lo));
+    let (mut f1, mut f2) = (depth(x1), depth(x2));
+    while hi - lo > 1e-9 {
+        // Maximise the depth (minimise the convex signed distance).
+        if f1 > f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - INV_PHI * (hi - lo);
+            f1 = depth(x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + INV_PHI * (hi - lo);
+            f2 = depth(x2);
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The distance between two convex parts (0 when they touch), alternating projections from
+/// `near`.
+fn convex_gap(a: &Convex, b: &Convex, near: Vec2) -> f64 {
+    let mut pb = b.project(near).0;
+    let mut pa = a.project(pb).0;
+    for _ in 0..64 {
+        let nb = b.project(pa).0;
+        let na = a.project(nb).0;
+        let moved = (na - pa).norm() + (nb - pb).norm();
+        (pa, pb) = (na, nb);
+        if moved < 1e-12 {
+            break;
+        }
+    }
+    if a.contains(pb) || b.contains(pa) { 0.0 } else { (pa - pb).norm() }
 }
 
 fn box_gap(a: &Aabb2, b: &Aabb2) -> f64 {
@@ -706,18 +950,130 @@ mod tests {
     }
 
     #[test]
-    fn clockwise_polygon_is_stored_ccw_and_non_convex_rejected() {
+    fn clockwise_polygon_is_stored_ccw_and_bad_polygons_rejected() {
         let w = world();
         let ObstacleShape::Polygon { points } = w.obstacles()[2].shape() else { panic!() };
         assert!(signed_area(points) > 0.0);
-        let err =
+        assert!(w.obstacles()[2].is_convex());
+        let dart =
             Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(2.0, 0.0), v(0.5, 0.5), v(0.0, 2.0)] })
-                .unwrap_err();
-        assert!(err.to_string().contains("not strictly convex"), "{err}");
-        assert!(matches!(err, WorldError::BadPolygon { reason: PolygonDefect::NotStrictlyConvex { index: 2, .. } }));
+                .unwrap();
+        assert!(!dart.is_convex());
+        assert_eq!(dart.convex_parts().len(), 2);
         let err = Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 0.0)] }).unwrap_err();
         assert_eq!(err.to_string(), "polygon is given by 2 points; at least 3 are needed");
-        assert!(Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)] }).is_err());
+        let err =
+            Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)] }).unwrap_err();
+        assert!(err.to_string().contains("degenerate (area"), "{err}");
+        let bow = vec![v(0.0, 0.0), v(2.0, 2.0), v(2.0, 0.0), v(0.0, 2.0)];
+        let err = Obstacle::new(ObstacleShape::Polygon { points: bow }).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "polygon is self-intersecting: edge 0 (points 0→1) and edge 2 (points 2→3) meet at (1, 1)"
+        );
+        let twice = vec![v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 0.0)];
+        let err = Obstacle::new(ObstacleShape::Polygon { points: twice }).unwrap_err();
+        assert_eq!(err.to_string(), "polygon is not simple: points 3 and 0 are the same point");
+    }
+
+    /// An L: the 4 × 3 box without [1, 4] × [1, 3].
+    fn l_shape() -> Obstacle {
+        let pts = vec![v(0.0, 0.0), v(4.0, 0.0), v(4.0, 1.0), v(1.0, 1.0), v(1.0, 3.0), v(0.0, 3.0)];
+        Obstacle::new(ObstacleShape::Polygon { points: pts }).unwrap()
+    }
+
+    #[test]
+    fn a_non_convex_polygon_answers_for_the_whole_polygon() {
+        let l = l_shape();
+        // In the notch: two edges are 1 m away.
+        let p = v(2.0, 1.8);
+        let c = l.contact(p, 0);
+        assert_relative_eq!(c.distance, 0.8, epsilon = 1e-12);
+        assert!((c.point - v(2.0, 1.0)).norm() < 1e-12 && !c.inside);
+        assert_relative_eq!(l.distance(p), 0.8, epsilon = 1e-12);
+        // Inside, next to the piece diagonal: the nearest point is on the polygon's edge.
+        let q = v(0.9, 2.0);
+        let c = l.contact(q, 0);
+        assert!(c.inside && l.contains(q));
+        assert_relative_eq!((c.point - q).norm(), 0.1, epsilon = 1e-12);
+        assert_relative_eq!(c.signed_distance(q), -0.1, epsilon = 1e-12);
+        assert!(!l.contains(v(2.0, 2.0)) && l.contains(v(0.5, 2.5)) && l.contains(v(3.5, 0.5)));
+        // Each piece reports its own condition.
+        let mut parts = 0;
+        l.for_each_part_within(v(1.5, 1.5), 0, 1.0, |c| {
+            parts += 1;
+            assert!(c.distance < 1.0);
+        });
+        assert_eq!(parts, 2);
+        // A segment across the notch does not touch; one through the corner does.
+        assert!(l.segment_distance(v(1.5, 2.9), v(3.9, 1.5)) > 0.3);
+        assert_relative_eq!(l.segment_distance(v(0.5, 0.5), v(3.0, 3.0)), 0.0);
+        let w = World::new(
+            Aabb2::new(v(-5.0, -5.0), v(5.0, 5.0)),
+            vec![l.clone(), Obstacle::new(ObstacleShape::Circle { center: v(3.0, 2.5), radius: 0.5 }).unwrap()],
+        )
+        .unwrap();
+        assert_relative_eq!(w.gap_between(0, 1, v(2.0, 2.0)), 1.5 - 0.5, epsilon = 1e-9);
+        let (depth, o) = w.segment_penetration(v(0.5, -1.0), v(0.5, 4.0));
+        assert_relative_eq!(depth, 0.5, epsilon = 1e-6);
+        assert_eq!(o, Some(0));
+        // Moving keeps the pieces.
+        let moved = l.translated(v(10.0, 0.0)).unwrap();
+        assert_relative_eq!(moved.distance(v(12.0, 1.8)), 0.8, epsilon = 1e-12);
+        assert_eq!(moved.convex_parts().len(), 2);
+    }
+
+    fn brute_distance(points: &[Vec2], p: Vec2) -> f64 {
+        (0..points.len())
+            .map(|k| (closest_on_segment(points[k], points[(k + 1) % points.len()], p) - p).norm())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn winding(p: &[Vec2], q: Vec2) -> bool {
+        let mut w = 0;
+        for k in 0..p.len() {
+            let (a, b) = (p[k], p[(k + 1) % p.len()]);
+            if a.y <= q.y {
+                if b.y > q.y && cross(b - a, q - a) > 0.0 {
+                    w += 1;
+                }
+            } else if b.y <= q.y && cross(b - a, q - a) < 0.0 {
+                w -= 1;
+            }
+        }
+        w != 0
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn star_polygon_queries_are_exact(
+            radii in proptest::collection::vec(0.3f64..3.0, 3..30),
+            probes in proptest::collection::vec((-4.0f64..4.0, -4.0f64..4.0), 40),
+        ) {
+            let n = radii.len();
+            let pts: Vec<Vec2> = radii.iter().enumerate().map(|(i, r)| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                v(r * a.cos(), r * a.sin())
+            }).collect();
+            let Ok(o) = Obstacle::new(ObstacleShape::Polygon { points: pts.clone() }) else { return Ok(()) };
+            for (x, y) in probes {
+                let p = v(x, y);
+                let exact = brute_distance(&pts, p);
+                let inside = winding(&pts, p);
+                if exact < 1e-9 { continue; }
+                proptest::prop_assert_eq!(o.contains(p), inside, "{:?}", p);
+                let c = o.contact(p, 0);
+                proptest::prop_assert!((c.point - p).norm() - exact < 1e-9 && exact - (c.point - p).norm() < 1e-9);
+                proptest::prop_assert_eq!(c.inside, inside);
+                let want = if inside { 0.0 } else { exact };
+                proptest::prop_assert!((o.distance(p) - want).abs() < 1e-9);
+                // The normal points away from the obstacle: a small step along it increases
+                // the signed distance.
+                let step = p + 1e-4 * c.normal_outward;
+                let signed = |q: Vec2| if winding(&pts, q) { -brute_distance(&pts, q) } else { brute_distance(&pts, q) };
+                proptest::prop_assert!(signed(step) > signed(p) - 1e-12);
+            }
+        }
     }
 
     #[test]

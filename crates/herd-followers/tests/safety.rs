@@ -5,17 +5,26 @@ mod common;
 
 use common::{open_world, rest_domain, world_with};
 use herd_core::rng::{Stream, seeded_stream};
-use herd_core::{ObstacleShape, Vec2, World};
+use herd_core::{Obstacle, ObstacleShape, Vec2, World};
 use herd_followers::{Barrier, Coverage, FollowerError, FollowersConfig, InitKind, check_time_step};
 use proptest::prelude::*;
 
 /// The signed distance of `p` to every obstacle of `world` (negative inside).
+/// The signed distance to every convex part of every obstacle (a non-convex polygon's pieces
+/// each: the guarantee is per part, and from outside the polygon it is the polygon's, since
+/// its distance is the least of its pieces').
 fn signed_distances(world: &World, p: Vec2) -> Vec<f64> {
-    world.obstacles().iter().enumerate().map(|(i, o)| o.contact(p, i).signed_distance(p)).collect()
+    world
+        .obstacles()
+        .iter()
+        .flat_map(|o| o.convex_parts().iter().map(|s| Obstacle::new(s.clone()).unwrap()))
+        .map(|part| part.contact(p, 0).signed_distance(p))
+        .collect()
 }
 
-/// A random convex obstacle near the origin: a circle, a rotated rectangle, or a polygon of
-/// 3–8 points on a circle with jittered angles.
+/// A random obstacle near the origin: a circle, a rotated rectangle, a convex polygon of 3–8
+/// points on a circle with jittered angles, or a star-shaped non-convex polygon of 5–12
+/// points (split into convex pieces by `herd_core`).
 fn obstacle() -> impl Strategy<Value = ObstacleShape> {
     let center = (-5.0f64..5.0, -5.0f64..5.0).prop_map(|(x, y)| Vec2::new(x, y));
     prop_oneof![
@@ -23,7 +32,7 @@ fn obstacle() -> impl Strategy<Value = ObstacleShape> {
         (center.clone(), 0.05f64..1.5, 0.05f64..1.5, -3.2f64..3.2).prop_map(|(center, hx, hy, rotation_rad)| {
             ObstacleShape::Rectangle { center, half_extents: Vec2::new(hx, hy), rotation_rad }
         }),
-        (center, 0.2f64..1.8, -3.2f64..3.2, prop::collection::vec(-0.3f64..0.3, 3..9)).prop_map(
+        (center.clone(), 0.2f64..1.8, -3.2f64..3.2, prop::collection::vec(-0.3f64..0.3, 3..9)).prop_map(
             |(c, r, turn, jitter)| {
                 let k = jitter.len() as f64;
                 let points = jitter
@@ -32,6 +41,20 @@ fn obstacle() -> impl Strategy<Value = ObstacleShape> {
                     .map(|(i, j)| {
                         let a = turn + (i as f64 + j) * std::f64::consts::TAU / k;
                         c + Vec2::new(a.cos(), a.sin()) * r
+                    })
+                    .collect();
+                ObstacleShape::Polygon { points }
+            }
+        ),
+        (center, 0.4f64..2.0, -3.2f64..3.2, prop::collection::vec(0.25f64..1.0, 5..13)).prop_map(
+            |(c, r, turn, radii)| {
+                let k = radii.len() as f64;
+                let points = radii
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| {
+                        let a = turn + i as f64 * std::f64::consts::TAU / k;
+                        c + Vec2::new(a.cos(), a.sin()) * (r * f)
                     })
                     .collect();
                 ObstacleShape::Polygon { points }
@@ -169,6 +192,8 @@ proptest! {
         };
         let p = centre + Vec2::new(offset.1.cos(), offset.1.sin()) * offset.0;
         let world = world_with(vec![obstacle]);
+        // One condition: a non-convex polygon gives one per piece, and the bound is theirs.
+        prop_assume!(world.obstacles()[0].is_convex());
         let barrier = Barrier { sensing_range_m: 2.0, min_clearance_m: 0.1, barrier_rate: 10.0 };
         let dt_s = rate_dt / barrier.barrier_rate;
         let contact = world.obstacles()[0].contact(p, 0);
@@ -206,7 +231,7 @@ proptest! {
         let min_clearance_m = clearance_fraction * range;
         let barrier = Barrier { sensing_range_m: range, min_clearance_m, barrier_rate };
         let v_o = fraction * barrier_rate * (range - min_clearance_m) * Vec2::new(heading.cos(), heading.sin());
-        let moving = herd_core::Obstacle::new(shape.clone()).unwrap().with_velocity(v_o).unwrap();
+        let moving = Obstacle::new(shape.clone()).unwrap().with_velocity(v_o).unwrap();
         let world = World::new(
             herd_core::Aabb2::new(Vec2::new(-20.0, -20.0), Vec2::new(20.0, 20.0)),
             vec![moving.clone()],

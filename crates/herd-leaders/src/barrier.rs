@@ -165,7 +165,8 @@ impl<'a> BarrierFilter<'a> {
         for pass in 0..=PROJECTION_PASSES {
             let project = pass < PROJECTION_PASSES;
             let mut violated = false;
-            self.world.for_each_within(position, params.sensing_range_m, |c| {
+            // One condition per convex part: a non-convex polygon's pieces each (MATH.md §10.8).
+            self.world.for_each_part_within(position, params.sensing_range_m, |c| {
                 let b = barrier_bound_mps(&c, position, obstacles[c.obstacle].velocity_mps(), params);
                 let vn = v.dot(&c.normal_outward);
                 if vn < b {

@@ -12,7 +12,8 @@ use herd_leaders::forces::sense_obstacles;
 use herd_leaders::{IntegratorKind, LeaderError, LeaderNetwork, LeadersConfig, ObstacleResponse};
 use proptest::prelude::*;
 
-/// One random convex obstacle in the 10 m box around the origin.
+/// One random obstacle in the 10 m box around the origin: convex, or a star-shaped
+/// non-convex polygon (split into convex pieces by `herd_core`).
 fn obstacle() -> impl Strategy<Value = Obstacle> {
     let centre = (-4.0f64..4.0, -4.0f64..4.0);
     prop_oneof![
@@ -22,7 +23,7 @@ fn obstacle() -> impl Strategy<Value = Obstacle> {
             Obstacle::new(ObstacleShape::Rectangle { center: v(x, y), half_extents: v(hx, hy), rotation_rad }).unwrap()
         }),
         // A polygon: 3 to 8 points on an ellipse, at increasing angles at least 0.2 rad apart.
-        (centre, 0.1f64..2.0, 0.1f64..2.0, proptest::collection::vec(0.2f64..1.5, 3..9)).prop_map(
+        (centre.clone(), 0.1f64..2.0, 0.1f64..2.0, proptest::collection::vec(0.2f64..1.5, 3..9)).prop_map(
             |((x, y), a, b, gaps)| {
                 let total: f64 = gaps.iter().sum();
                 let scale = std::f64::consts::TAU / total.max(std::f64::consts::TAU);
@@ -38,6 +39,18 @@ fn obstacle() -> impl Strategy<Value = Obstacle> {
                     .unwrap_or_else(|_| Obstacle::new(ObstacleShape::Circle { center: v(x, y), radius: a }).unwrap())
             },
         ),
+        (centre, 0.4f64..2.0, proptest::collection::vec(0.25f64..1.0, 5..13)).prop_map(|((x, y), r, radii)| {
+            let k = radii.len() as f64;
+            let points: Vec<Vec2> = radii
+                .iter()
+                .enumerate()
+                .map(|(i, f)| {
+                    let a = i as f64 * std::f64::consts::TAU / k;
+                    v(x + r * f * a.cos(), y + r * f * a.sin())
+                })
+                .collect();
+            Obstacle::new(ObstacleShape::Polygon { points }).unwrap()
+        }),
     ]
 }
 

@@ -1,5 +1,7 @@
 //! The obstacles as the safety filter sees them: exact, closed-form contacts with the three
-//! convex shapes of `herd_core::ObstacleShape`, each returning a supporting half-plane.
+//! convex shapes of `herd_core::ObstacleShape`, each returning a supporting half-plane. A
+//! non-convex polygon enters as its convex pieces (`Obstacle::convex_parts`), one entry and
+//! one condition each (MATH.md §10.8).
 //!
 //! Why not `herd_core::Obstacle::contact` (parry): the filter asks every step for every
 //! follower near an obstacle, and parry's dispatch through `dyn Shape` and its pose costs
@@ -49,7 +51,8 @@ enum Kind {
     },
 }
 
-/// One obstacle: its closed form, its bounding box, and that box grown by the sensing range.
+/// One convex part of an obstacle: its closed form, its bounding box, and that box grown by
+/// the sensing range.
 #[derive(Clone, Debug, PartialEq)]
 struct Entry {
     kind: Kind,
@@ -59,7 +62,8 @@ struct Entry {
     velocity: Vec2,
 }
 
-/// The obstacles of one world, in world order, with the sensing range they were built for.
+/// The convex parts of one world's obstacles, in world order, with the sensing range they
+/// were built for.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct Shapes {
     entries: Vec<Entry>,
@@ -75,14 +79,15 @@ impl Shapes {
     /// True when these are `world`'s obstacles for `range_m` (compared exactly: a world that
     /// moved an obstacle by one ulp is another world).
     pub fn describes(&self, world: &World, range_m: f64) -> bool {
+        let mut entries = self.entries.iter();
         self.range_m == range_m
             && self.bounds == Some(world.bounds())
-            && self.entries.len() == world.obstacles().len()
-            && self
-                .entries
-                .iter()
-                .zip(world.obstacles())
-                .all(|(e, o)| e.velocity == o.velocity_mps() && self.same(e, o.shape()))
+            && world.obstacles().iter().all(|o| {
+                o.convex_parts()
+                    .iter()
+                    .all(|part| entries.next().is_some_and(|e| e.velocity == o.velocity_mps() && self.same(e, part)))
+            })
+            && entries.next().is_none()
     }
 
     fn same(&self, e: &Entry, shape: &ObstacleShape) -> bool {
@@ -108,8 +113,8 @@ impl Shapes {
         self.normals.clear();
         self.bounds = Some(world.bounds());
         self.range_m = range_m;
-        for o in world.obstacles() {
-            let kind = match o.shape() {
+        for (o, part) in world.obstacles().iter().flat_map(|o| o.convex_parts().iter().map(move |p| (o, p))) {
+            let kind = match part {
                 ObstacleShape::Circle { center, radius } => Kind::Circle { center: *center, radius: *radius },
                 ObstacleShape::Rectangle { center, half_extents, rotation_rad } => {
                     let (sin, cos) = rotation_rad.sin_cos();
@@ -126,7 +131,8 @@ impl Shapes {
                 }
             };
             let velocity = o.velocity_mps();
-            self.entries.push(Entry { kind, aabb: o.aabb(), sensing_box: o.aabb().loosened(range_m), velocity });
+            let aabb = part_aabb(part, o.aabb());
+            self.entries.push(Entry { kind, aabb, sensing_box: aabb.loosened(range_m), velocity });
         }
         self.max_speed_mps = world.max_obstacle_speed_mps();
     }
@@ -136,7 +142,7 @@ impl Shapes {
         self.max_speed_mps
     }
 
-    /// Number of obstacles.
+    /// Number of convex parts (obstacles, a non-convex polygon counting its pieces).
     pub fn len(&self) -> usize {
         self.entries.len()
     }
@@ -235,6 +241,20 @@ impl Shapes {
                 Support { normal, signed_m: dist }
             }
         }
+    }
+}
+
+/// A polygon piece's own box (tighter than its obstacle's); the obstacle's box otherwise.
+fn part_aabb(part: &ObstacleShape, obstacle_aabb: Aabb2) -> Aabb2 {
+    match part {
+        ObstacleShape::Polygon { points } => {
+            let mut b = Aabb2::new(points[0], points[0]);
+            for p in points {
+                b = Aabb2::new(b.min.inf(p), b.max.sup(p));
+            }
+            b
+        }
+        _ => obstacle_aabb,
     }
 }
 
