@@ -13,9 +13,36 @@ const CASES: &[(&str, &[&str])] = &[
     ("missing_goal.toml", &["missing_goal.toml", "missing field `goal`"]),
     ("bounds_unordered.toml", &["bounds_unordered.toml:2:1", "key `world.bounds`", "below and left"]),
     (
-        "nonconvex_polygon.toml",
-        &["nonconvex_polygon.toml:5:1", "key `world.obstacles[0].points`", "not strictly convex"],
+        "self_intersecting_polygon.toml",
+        &[
+            "self_intersecting_polygon.toml:5:1",
+            "key `world.obstacles[0].points`",
+            "self-intersecting: edge 0 (points 0→1) and edge 2 (points 2→3) meet at (5, 1.75)",
+        ],
     ),
+    ("zero_area_polygon.toml", &["zero_area_polygon.toml:5:1", "key `world.obstacles[0].points`", "(nearly) zero"]),
+    (
+        "track_times_decrease.toml",
+        &["track_times_decrease.toml:7:", "key `world.obstacles[0].track[2][0]`", "times must increase: 3 s after 4 s"],
+    ),
+    ("unknown_knowledge.toml", &["unknown_knowledge.toml:8:", "key `planner.knowledge`", "`full` or `sensed`"]),
+    (
+        "start_at_wall.toml",
+        &["start_at_wall.toml:5:1", "key `start.position`", "0.300 m from the top wall (world.bounds_are_walls)"],
+    ),
+    (
+        "body_in_obstacle.toml",
+        &[
+            "body_in_obstacle.toml:9:1",
+            "key `start.position`",
+            "the spring between leaders 4 and 6 touches obstacle world.obstacles[0]",
+        ],
+    ),
+    (
+        "post_inside_body.toml",
+        &["post_inside_body.toml:9:1", "key `start.position`", "obstacle world.obstacles[0] lies between its rails"],
+    ),
+    ("walls_not_bool.toml", &["walls_not_bool.toml:3:", "key `world.bounds_are_walls`", "expected a boolean"]),
     (
         "key_not_for_shape.toml",
         &["key_not_for_shape.toml:7:1", "key `world.obstacles[0].half_extents`", "not used by shape = \"circle\""],

@@ -201,3 +201,40 @@ fn every_coverage_law_drives_the_coverage_error_down_on_the_paper_scenario() {
         }
     }
 }
+
+/// The maze of non-convex walls (an L, an inverted L with a foot, a cup round the goal) with
+/// the map's limits as walls: A*, RRT* and PRM each find a way, and the body follows it to the
+/// goal within the Lemma's bound, no robot or spring ever inside a wall (checked every step:
+/// the run would end `collided`), leaders and followers outside their minimum clearances. So
+/// does A* planning online (`knowledge = "sensed"`), replanning as each wall is sensed.
+#[test]
+fn the_maze_of_non_convex_walls_is_solved_by_a_star_rrt_star_and_prm() {
+    let text = std::fs::read_to_string(root().join("scenarios/maze.toml")).unwrap();
+    assert!(text.contains("bounds_are_walls = true") && text.contains("kind = \"a-star\""));
+    for kind in ["a-star", "rrt-star", "prm", "a-star\"\nknowledge = \"sensed"] {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("maze.toml");
+        std::fs::write(&file, text.replace("kind = \"a-star\"", &format!("kind = \"{kind}\""))).unwrap();
+        let out = dir.path().join("out");
+        herd(&["run", file.to_str().unwrap(), "-o", out.to_str().unwrap(), "--no-figures", "--no-replay"]);
+        let s: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["status"], "goal_reached", "{kind}: {s}");
+        assert!(metric(&s, "max_strain") < LEMMA_BOUND, "{kind}: {s}");
+        assert!(metric(&s, "min_leader_clearance_m") >= 0.05 - 1e-9, "{kind}: {s}");
+        assert!(metric(&s, "min_follower_clearance_m") >= 0.05 - 1e-9, "{kind}: {s}");
+        assert_eq!(metric(&s, "max_penetration_m"), 0.0, "{kind}: {s}");
+        assert_eq!(s["metrics"]["max_followers_outside"], 0, "{kind}: {s}");
+        if kind.contains("sensed") {
+            // Each wall was found on the way (the map's walls were known), and replanned round.
+            assert_eq!(s["obstacles_discovered"], 3, "{s}");
+            assert!(s["replans"].as_u64().unwrap() >= 2, "{s}");
+        }
+        // The path keeps the planner's clearance from the walls, the map's limits included.
+        let (header, rows) = csv(&out.join("path.csv"));
+        assert_eq!(header, "s,x,y");
+        for r in &rows {
+            let (x, y): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+            assert!(x > -7.0 + 0.79 && x < 30.0 - 0.79 && y > -6.0 + 0.79 && y < 10.0 - 0.79, "{kind}: ({x}, {y})");
+        }
+    }
+}

@@ -19,6 +19,11 @@ pub struct WorldConfig {
     /// `[[world.obstacles]]`, default none.
     #[serde(default)]
     pub obstacles: Vec<ObstacleConfig>,
+    /// The map limits are walls too: sensed by the leaders, kept away from by every safety
+    /// filter and the planners' clearance (`World::with_walls`); default false (the limits
+    /// only bound the planners' search).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub bounds_are_walls: bool,
 }
 
 /// The `shape` of an obstacle.
@@ -287,7 +292,9 @@ impl WorldConfig {
                 Obstacle::new(shape).map_err(|e: WorldError| InvalidKey::new(key, e.to_string()).within(&at))?;
             obstacles.push(obstacle);
         }
-        World::new(Aabb2::new(min, max), obstacles).map_err(|e| InvalidKey::new("bounds", e.to_string()))
+        let world =
+            World::new(Aabb2::new(min, max), obstacles).map_err(|e| InvalidKey::new("bounds", e.to_string()))?;
+        Ok(if self.bounds_are_walls { world.with_walls() } else { world })
     }
 }
 
@@ -362,6 +369,7 @@ mod tests {
         let mut cfg = WorldConfig {
             bounds: [[0.0, 0.0], [10.0, 5.0]],
             obstacles: vec![circle([2.0, 2.0], 1.0), circle([5.0, 2.0], -1.0)],
+            bounds_are_walls: false,
         };
         let err = cfg.build().unwrap_err().within("world");
         assert_eq!(err.key, "world.obstacles[1].radius");
@@ -378,6 +386,33 @@ mod tests {
     }
 
     #[test]
+    fn bounds_as_walls_are_four_obstacles_after_the_listed_ones() {
+        let cfg = WorldConfig {
+            bounds: [[0.0, 0.0], [10.0, 4.0]],
+            obstacles: vec![circle([2.0, 2.0], 1.0)],
+            bounds_are_walls: true,
+        };
+        let w = cfg.build().unwrap();
+        assert_eq!((w.obstacles().len(), w.wall_count(), w.listed_obstacles().len()), (5, 4, 1));
+        assert_eq!(w.obstacle_ref(0).to_string(), "obstacle world.obstacles[0]");
+        assert_eq!(w.obstacle_ref(1).to_string(), "the left wall (world.bounds_are_walls)");
+        assert_eq!(w.obstacle_ref(4).to_string(), "the top wall (world.bounds_are_walls)");
+        // Inside the bounds the distance to the walls is the distance to the map's edge.
+        let p = Vec2::new(9.0, 3.5);
+        let mut near = Vec::new();
+        w.for_each_within(p, 1.01, |c| near.push((c.obstacle, c.distance)));
+        assert_eq!(near.len(), 2);
+        assert!((near[0].1 - 1.0).abs() < 1e-12 && near[0].0 == 2);
+        assert!((near[1].1 - 0.5).abs() < 1e-12 && near[1].0 == 4);
+        // Corners are closed and nothing outside is free.
+        for q in [Vec2::new(-0.1, -0.1), Vec2::new(10.5, 4.5), Vec2::new(-9.0, 2.0), Vec2::new(5.0, 13.9)] {
+            assert!(w.in_obstacle(q), "{q:?}");
+        }
+        assert!(!w.in_obstacle(Vec2::new(0.01, 0.01)));
+        assert_eq!(w.clone().with_walls().obstacles().len(), 5);
+    }
+
+    #[test]
     fn polygon_problems_name_the_points_key() {
         let cfg = WorldConfig {
             bounds: [[0.0, 0.0], [10.0, 5.0]],
@@ -391,6 +426,7 @@ mod tests {
                 velocity_mps: None,
                 track: None,
             }],
+            bounds_are_walls: false,
         };
         let err = cfg.build().unwrap_err();
         assert_eq!(err.key, "obstacles[0].points");

@@ -29,7 +29,7 @@
 //!     velocity_mps: None,
 //!     track: None,
 //! };
-//! let world = WorldConfig { bounds: [[0.0, -5.0], [20.0, 5.0]], obstacles: vec![disk] }.build()?;
+//! let world = WorldConfig { bounds: [[0.0, -5.0], [20.0, 5.0]], obstacles: vec![disk], bounds_are_walls: false }.build()?;
 //! assert_eq!(world.distance(Vec2::new(10.0, -1.5)), 1.5);
 //!
 //! // A reference Γ(t) through three points at 1 m/s with 2 s ramps.
@@ -73,4 +73,4 @@ pub use reference::{
     CubicSpline, GovernedClock, ReferenceMode, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError,
     TrapezoidalTimeLaw,
 };
-pub use world::{Obstacle, ObstacleContact, ObstacleShape, PolygonDefect, World, WorldError};
+pub use world::{Obstacle, ObstacleContact, ObstacleRef, ObstacleShape, PolygonDefect, WallSide, World, WorldError};

@@ -74,7 +74,7 @@ pub enum PolygonDefect {
         points: usize,
     },
     /// (Nearly) zero signed area.
-    #[error("degenerate (area {area_m2:.3e})")]
+    #[error("degenerate: its area {area_m2:.3e} m² is (nearly) zero")]
     ZeroArea {
         /// The signed area, m².
         area_m2: f64,
@@ -637,12 +637,62 @@ fn simple_ccw(mut points: Vec<Vec2>) -> Result<Vec<Vec2>, WorldError> {
     Ok(points)
 }
 
+/// A side of the map, as a wall (`world.bounds_are_walls`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum WallSide {
+    /// x = min x.
+    Left,
+    /// x = max x.
+    Right,
+    /// y = min y.
+    Bottom,
+    /// y = max y.
+    Top,
+}
+
+impl WallSide {
+    /// The four, in the order [`World::with_walls`] appends them.
+    pub const ALL: [WallSide; 4] = [WallSide::Left, WallSide::Right, WallSide::Bottom, WallSide::Top];
+
+    /// `left`, `right`, `bottom` or `top`.
+    pub fn name(self) -> &'static str {
+        match self {
+            WallSide::Left => "left",
+            WallSide::Right => "right",
+            WallSide::Bottom => "bottom",
+            WallSide::Top => "top",
+        }
+    }
+}
+
+/// Which obstacle an index of [`World::obstacles`] is: a `[[world.obstacles]]` entry, or one
+/// of the walls that `world.bounds_are_walls` adds after them. Displays with the scenario key
+/// (`obstacle world.obstacles[3]`, `the left wall (world.bounds_are_walls)`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObstacleRef {
+    /// Entry `i` of `[[world.obstacles]]` (0-based).
+    Listed(usize),
+    /// A wall on a side of the map.
+    Wall(WallSide),
+}
+
+impl std::fmt::Display for ObstacleRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ObstacleRef::Listed(i) => write!(f, "obstacle world.obstacles[{i}]"),
+            ObstacleRef::Wall(side) => write!(f, "the {} wall (world.bounds_are_walls)", side.name()),
+        }
+    }
+}
+
 /// The environment: bounds and obstacles. Immutable once built.
 #[derive(Clone, Debug)]
 pub struct World {
     bounds: Aabb2,
     obstacles: Vec<Obstacle>,
     max_obstacle_speed_mps: f64,
+    /// How many of the obstacles, at the end of the list, are the walls of the bounds.
+    walls: usize,
 }
 
 impl World {
@@ -658,7 +708,63 @@ impl World {
             });
         }
         let max_obstacle_speed_mps = obstacles.iter().map(|o| o.velocity.norm()).fold(0.0, f64::max);
-        Ok(Self { bounds, obstacles, max_obstacle_speed_mps })
+        Ok(Self { bounds, obstacles, max_obstacle_speed_mps, walls: 0 })
+    }
+
+    /// The same world with the map limits as obstacles (`world.bounds_are_walls`): four
+    /// rectangles just outside the bounds, appended after the other obstacles in the order of
+    /// [`WallSide::ALL`], each as thick as the map is large (so nothing reaches past one) and
+    /// overlapping at the corners. Sensed, filtered against and planned around like any
+    /// obstacle. Calling it twice adds nothing.
+    pub fn with_walls(mut self) -> Self {
+        if self.walls > 0 {
+            return self;
+        }
+        let (lo, hi) = (self.bounds.min, self.bounds.max);
+        let size = hi - lo;
+        let t = size.x.max(size.y);
+        let centre = 0.5 * (lo + hi);
+        let half = 0.5 * size;
+        let rect = |center: Vec2, half_extents: Vec2| {
+            Obstacle::new(ObstacleShape::Rectangle { center, half_extents, rotation_rad: 0.0 })
+                .expect("walls of valid bounds are valid rectangles")
+        };
+        for side in WallSide::ALL {
+            let wall = match side {
+                WallSide::Left => rect(Vec2::new(lo.x - 0.5 * t, centre.y), Vec2::new(0.5 * t, half.y + t)),
+                WallSide::Right => rect(Vec2::new(hi.x + 0.5 * t, centre.y), Vec2::new(0.5 * t, half.y + t)),
+                WallSide::Bottom => rect(Vec2::new(centre.x, lo.y - 0.5 * t), Vec2::new(half.x + t, 0.5 * t)),
+                WallSide::Top => rect(Vec2::new(centre.x, hi.y + 0.5 * t), Vec2::new(half.x + t, 0.5 * t)),
+            };
+            self.obstacles.push(wall);
+        }
+        self.walls = WallSide::ALL.len();
+        self
+    }
+
+    /// The same world without its walls (for drawing: they lie outside the map).
+    pub fn without_walls(&self) -> World {
+        let mut w = self.clone();
+        w.obstacles.truncate(w.obstacles.len() - w.walls);
+        w.walls = 0;
+        w.max_obstacle_speed_mps = w.obstacles.iter().map(|o| o.velocity.norm()).fold(0.0, f64::max);
+        w
+    }
+
+    /// How many obstacles are walls of the bounds (0 or 4; they come last).
+    pub fn wall_count(&self) -> usize {
+        self.walls
+    }
+
+    /// The obstacles that are not walls (the `[[world.obstacles]]` entries, in order).
+    pub fn listed_obstacles(&self) -> &[Obstacle] {
+        &self.obstacles[..self.obstacles.len() - self.walls]
+    }
+
+    /// Which obstacle index `i` of [`World::obstacles`] is.
+    pub fn obstacle_ref(&self, i: usize) -> ObstacleRef {
+        let listed = self.obstacles.len() - self.walls;
+        if i < listed { ObstacleRef::Listed(i) } else { ObstacleRef::Wall(WallSide::ALL[(i - listed) % 4]) }
     }
 
     /// The map limits.
@@ -964,7 +1070,7 @@ mod tests {
         assert_eq!(err.to_string(), "polygon is given by 2 points; at least 3 are needed");
         let err =
             Obstacle::new(ObstacleShape::Polygon { points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)] }).unwrap_err();
-        assert!(err.to_string().contains("degenerate (area"), "{err}");
+        assert!(err.to_string().contains("is (nearly) zero"), "{err}");
         let bow = vec![v(0.0, 0.0), v(2.0, 2.0), v(2.0, 0.0), v(0.0, 2.0)];
         let err = Obstacle::new(ObstacleShape::Polygon { points: bow }).unwrap_err();
         assert_eq!(

@@ -93,8 +93,9 @@ proptest! {
         let x_next = filtered_step(x, vel, h, &world, &p);
         let d_next = world.distance(x_next);
         prop_assert!(d_next >= min_clearance_m - 1e-12, "d {d} → {d_next} (d_min {min_clearance_m})");
-        // And per obstacle, the convex-combination bound of the proof.
-        for o in world.obstacles() {
+        // And per convex part (a non-convex polygon's pieces each, MATH.md §10.8), the
+        // convex-combination bound of the proof.
+        for o in world.obstacles().iter().flat_map(|o| o.convex_parts()).map(|s| Obstacle::new(s.clone()).unwrap()) {
             let (sd, sd_next) = (o.contact(x, 0).signed_distance(x), o.contact(x_next, 0).signed_distance(x_next));
             if sd < p.sensing_range_m {
                 let bound = (1.0 - rate_dt) * sd + rate_dt * min_clearance_m;

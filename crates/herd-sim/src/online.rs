@@ -29,7 +29,10 @@ pub const CHECK_SPACING_M: f64 = 0.05;
 #[derive(Clone, Debug)]
 pub struct KnownWorld {
     known: Vec<bool>,
+    /// Discovered obstacles (walls not counted).
     count: usize,
+    /// Walls of the bounds, known from the start.
+    walls: usize,
     range_m: f64,
     world: World,
 }
@@ -38,7 +41,12 @@ impl KnownWorld {
     /// What leaders at `leaders` sense of `truth` within `range_m`.
     pub fn sensed_from(truth: &World, range_m: f64, leaders: &[Vec2]) -> Self {
         let empty = World::new(truth.bounds(), Vec::new()).expect("the bounds of a valid world");
-        let mut known = Self { known: vec![false; truth.obstacles().len()], count: 0, range_m, world: empty };
+        // The map's walls (`world.bounds_are_walls`) are known from the start, not discovered.
+        let n = truth.obstacles().len();
+        let mut known = vec![false; n];
+        known[n - truth.wall_count()..].iter_mut().for_each(|k| *k = true);
+        let mut known = Self { known, count: 0, walls: truth.wall_count(), range_m, world: empty };
+        known.refresh(truth);
         known.sense(truth, leaders, &mut Vec::new());
         known
     }
@@ -47,7 +55,7 @@ impl KnownWorld {
     /// the newly known ones (indices in `truth`) to `found`, and returns how many there were.
     /// Cheap once everything is known.
     pub fn sense(&mut self, truth: &World, leaders: &[Vec2], found: &mut Vec<usize>) -> usize {
-        if self.count == self.known.len() {
+        if self.count + self.walls == self.known.len() {
             return 0;
         }
         let before = found.len();

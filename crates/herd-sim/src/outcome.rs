@@ -2,8 +2,8 @@
 //! [`Outcome::status`] and its `reason` is the outcome's `Display` text.
 
 use crate::summary::RunStatus;
-use herd_core::Vec2;
 use herd_core::error::Short;
+use herd_core::{ObstacleRef, Vec2};
 use herd_followers::FollowerError;
 use herd_leaders::LeaderError;
 use std::fmt;
@@ -80,13 +80,13 @@ pub enum StallCause {
         strain: f64,
         /// The Lemma's bound e*.
         bound: f64,
-        /// The obstacles the leaders are closest to (indices in `world.obstacles`).
-        obstacles: Vec<usize>,
+        /// The obstacles the leaders are closest to.
+        obstacles: Vec<ObstacleRef>,
     },
     /// Leaders are held at an obstacle.
     HeldAt {
-        /// Index in `world.obstacles`.
-        obstacle: usize,
+        /// The obstacle.
+        obstacle: ObstacleRef,
         /// The closest leader's clearance, metres.
         clearance_m: f64,
     },
@@ -108,8 +108,8 @@ pub struct Collision {
     pub t_s: f64,
     /// Who.
     pub what: Collider,
-    /// Index in `world.obstacles`.
-    pub obstacle: usize,
+    /// The obstacle.
+    pub obstacle: ObstacleRef,
     /// How deep, metres.
     pub depth_m: f64,
 }
@@ -221,7 +221,7 @@ impl fmt::Display for Outcome {
             Outcome::Collided { first, max_penetration_m, times, then } => {
                 write!(
                     f,
-                    "{} inside obstacle world.obstacles[{}] ({} m deep) at t = {:.3} s",
+                    "{} inside {} ({} m deep) at t = {:.3} s",
                     first.what,
                     first.obstacle,
                     Short(first.depth_m),
@@ -259,7 +259,13 @@ impl fmt::Display for Stall {
         )?;
         match &self.cause {
             StallCause::TooNarrow { width_m, needed_m, strain, bound, obstacles } => {
-                let list: Vec<String> = obstacles.iter().map(|o| format!("world.obstacles[{o}]")).collect();
+                let list: Vec<String> = obstacles
+                    .iter()
+                    .map(|o| match o {
+                        ObstacleRef::Listed(i) => format!("world.obstacles[{i}]"),
+                        wall => wall.to_string(),
+                    })
+                    .collect();
                 write!(
                     f,
                     "the passage there{} is {width_m:.2} m wide, narrower than the {needed_m:.2} m the ladder can \
@@ -268,7 +274,7 @@ impl fmt::Display for Stall {
                 )
             }
             StallCause::HeldAt { obstacle, clearance_m } => {
-                write!(f, "the leaders are held at obstacle world.obstacles[{obstacle}] (clearance {clearance_m:.3} m)")
+                write!(f, "the leaders are held at {obstacle} (clearance {clearance_m:.3} m)")
             }
             StallCause::NotFollowing => f.write_str("the body does not follow the reference"),
             StallCause::NoPath { known, message } => {

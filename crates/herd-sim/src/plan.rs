@@ -90,7 +90,8 @@ pub fn write_path_csv(path: &ReferencePath, w: &mut dyn Write) -> io::Result<()>
 pub fn scene(scenario: &LoadedScenario, path: &ReferencePath) -> herd_render::Scene {
     let samples: Vec<_> = path.sample(PATH_CSV_SPACING_M).into_iter().map(|(_, p)| p).collect();
     herd_render::Scene::from_world(
-        &scenario.world,
+        // The walls of `world.bounds_are_walls` lie outside the map: not drawn.
+        &scenario.world.without_walls(),
         scenario.config.planner.clearance_m,
         samples,
         scenario.start.position,

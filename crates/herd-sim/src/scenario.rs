@@ -406,17 +406,67 @@ impl Scenario {
                 return Err(InvalidKey::new(
                     key,
                     format!(
-                        "[{}, {}] {what} obstacle world.obstacles[{}], within planner.clearance_m = {} m",
+                        "[{}, {}] {what} {}, within planner.clearance_m = {} m",
                         Short(p.x),
                         Short(p.y),
-                        c.obstacle,
+                        world.obstacle_ref(c.obstacle),
                         Short(clearance)
                     ),
                 ));
             }
         }
+        body_is_clear_at_start(&world, start, &self.leaders)?;
         Ok((world, start, goal))
     }
+}
+
+/// The ladder at rest behind the head (before `leaders.init_perturbation_m`) must not reach
+/// into an obstacle, nor hold one between its rails (the followers' domain): else the run
+/// would end `collided` at its first step. Exact: a rail or rung touching an obstacle, or an
+/// obstacle with a vertex inside the body.
+fn body_is_clear_at_start(world: &World, start: Pose2, leaders: &LeadersConfig) -> Result<(), InvalidKey> {
+    if world.obstacles().is_empty() {
+        return Ok(());
+    }
+    let x = herd_core::ladder_rest_positions(leaders.count, start.position, start.heading_rad, leaders.spacing_m);
+    let rows = x.len() / 2;
+    // Rails (k → k + 2) and rungs (k → k + 1 in a row), 0-based leader indices.
+    let rails = (0..x.len().saturating_sub(2)).map(|k| (k, k + 2));
+    let rungs = (0..rows).map(|r| (2 * r, 2 * r + 1));
+    let body = [x[0], x[1], x[x.len() - 1], x[x.len() - 2]];
+    for (a, b) in rails.chain(rungs) {
+        if world.segment_distance(x[a], x[b]) <= 0.0 {
+            let o = (0..world.obstacles().len()).find(|&o| world.obstacles()[o].segment_distance(x[a], x[b]) <= 0.0);
+            let what = o.map_or_else(|| "an obstacle".to_owned(), |o| world.obstacle_ref(o).to_string());
+            return Err(body_error(
+                leaders,
+                &format!("the spring between leaders {} and {} touches {what}", a + 1, b + 1),
+            ));
+        }
+    }
+    for (o, obstacle) in world.obstacles().iter().enumerate() {
+        let vertex = obstacle.outline(8)[0];
+        if herd_core::geom::is_strictly_convex_ccw(&body) && inside_convex(&body, vertex) {
+            return Err(body_error(leaders, &format!("{} lies between its rails", world.obstacle_ref(o))));
+        }
+    }
+    Ok(())
+}
+
+fn inside_convex(ccw: &[Vec2], p: Vec2) -> bool {
+    (0..ccw.len()).all(|k| herd_core::geom::cross(ccw[(k + 1) % ccw.len()] - ccw[k], p - ccw[k]) > 0.0)
+}
+
+fn body_error(leaders: &LeadersConfig, what: &str) -> InvalidKey {
+    InvalidKey::new(
+        "start.position",
+        format!(
+            "the ladder at the start ({} leaders, {} m long behind the head, along start.heading_deg) is not clear: \
+             {what}; move the start, turn it, or shorten the ladder (leaders.count)",
+            leaders.count,
+            Short((leaders.count / 2 - 1) as f64 * leaders.spacing_m)
+        ),
+    )
 }
 
 /// The largest scenario or batch file read, bytes (real ones are a few kB; this keeps

@@ -392,6 +392,7 @@ fn stall_cause(network: &LeaderNetwork, world: &World, cfg: &herd_leaders::Leade
     if let Some((width_m, oa, ob)) = narrowest.filter(|w| w.0 < needed_m) {
         let mut obstacles = vec![oa.min(ob), oa.max(ob)];
         obstacles.dedup();
+        let obstacles = obstacles.into_iter().map(|o| world.obstacle_ref(o)).collect();
         return StallCause::TooNarrow {
             width_m,
             needed_m,
@@ -401,7 +402,7 @@ fn stall_cause(network: &LeaderNetwork, world: &World, cfg: &herd_leaders::Leade
         };
     }
     match near.iter().flatten().min_by(|p, q| p.1.total_cmp(&q.1)) {
-        Some(&(obstacle, clearance_m)) => StallCause::HeldAt { obstacle, clearance_m },
+        Some(&(obstacle, clearance_m)) => StallCause::HeldAt { obstacle: world.obstacle_ref(obstacle), clearance_m },
         None => StallCause::NotFollowing,
     }
 }
@@ -699,7 +700,7 @@ impl Simulation {
         let mut deepest: Option<Collision> = None;
         let mut consider = |what: Collider, depth_m: f64, obstacle: usize| {
             if depth_m > 0.0 && deepest.is_none_or(|d| depth_m > d.depth_m) {
-                deepest = Some(Collision { t_s, what, obstacle, depth_m });
+                deepest = Some(Collision { t_s, what, obstacle: world.obstacle_ref(obstacle), depth_m });
             }
         };
         for (i, p) in self.network.positions().iter().enumerate() {
