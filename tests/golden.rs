@@ -50,7 +50,7 @@ fn bundled_scenario_outputs_match_their_golden_sums() {
     let out = tmp.path();
     let scenarios = root().join("scenarios");
     let p = |s: &Path| s.to_str().unwrap().to_owned();
-    for name in ["paper", "open-field", "gate", "slalom", "crowd", "squeeze", "blocked", "unknown", "traffic"] {
+    for name in ["paper", "open-field", "gate", "slalom", "crowd", "squeeze", "blocked", "unknown", "traffic", "maze"] {
         let file = scenarios.join(format!("{name}.toml"));
         herd(&["run", &p(&file), "-o", &p(&out.join(format!("run-{name}")))]);
     }
