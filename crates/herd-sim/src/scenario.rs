@@ -187,12 +187,28 @@ pub struct OutputConfig {
     /// hashed from them, stay those of the runs made before the key existed.
     #[serde(skip_serializing_if = "is_true")]
     pub followers: bool,
+    /// `csv` (default) or `parquet`: the format of the tables (leaders, followers, metrics,
+    /// reference, path, paths, replans, obstacles; same columns either way). Written to the
+    /// resolved scenario only when not the default, for the same reason as `followers`.
+    #[serde(skip_serializing_if = "is_csv")]
+    pub format: crate::sink::table::TableFormat,
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        Self { dir: PathBuf::from("out"), every_s: 0.05, figures: true, replay: true, followers: true }
+        Self {
+            dir: PathBuf::from("out"),
+            every_s: 0.05,
+            figures: true,
+            replay: true,
+            followers: true,
+            format: crate::sink::table::TableFormat::Csv,
+        }
     }
+}
+
+fn is_csv(f: &crate::sink::table::TableFormat) -> bool {
+    *f == crate::sink::table::TableFormat::Csv
 }
 
 fn is_true(b: &bool) -> bool {

@@ -1,85 +1,101 @@
-//! The streaming CSV sinks: `leaders.csv`, `followers.csv`, `metrics.csv`, `reference.csv`
-//! (columns in `docs/outputs`-style tables of README.md and `docs/scenarios.md`).
+//! The streaming table sinks: `leaders`, `followers`, `metrics`, `reference`, `obstacles`, as
+//! `.csv` or `.parquet` (`output.format`; [`super::table`]), columns as in README.md and
+//! `docs/scenarios.md`.
 //!
 //! Each writes under a temporary name from [`Sink::begin`] on and renames the file into place
 //! in [`Sink::finish`], so a failed run never leaves half a file under the real name.
 
-use super::{Frame, RunEnd, RunStart, Sink, SinkError, names};
-use crate::format::{STATE_DECIMALS, TIME_DECIMALS, push_fixed, push_row};
-use crate::output::AtomicFile;
+use super::table::{Cell, Column, Kind, TableFile, TableFormat};
+use super::{Frame, RunEnd, RunStart, Sink, SinkError};
+use crate::format::{STATE_DECIMALS as S, TIME_DECIMALS as T};
 use std::path::{Path, PathBuf};
 
-/// One CSV file being streamed: the path, the open file and a reused line buffer.
-#[derive(Debug)]
-struct CsvFile {
-    path: PathBuf,
-    file: Option<AtomicFile>,
-    line: String,
+const fn col(name: &'static str, kind: Kind) -> Column {
+    Column { name, kind }
 }
 
-impl CsvFile {
-    fn new(dir: &Path, name: &str) -> Self {
-        Self { path: dir.join(name), file: None, line: String::with_capacity(256) }
-    }
+const LEADERS: &[Column] = &[
+    col("t", Kind::Time),
+    col("id", Kind::UInt),
+    col("x", Kind::Float(S)),
+    col("y", Kind::Float(S)),
+    col("vx", Kind::Float(S)),
+    col("vy", Kind::Float(S)),
+];
 
-    fn open(&mut self, header: &str) -> Result<(), SinkError> {
-        let mut file = AtomicFile::create(&self.path)?;
-        writeln!(file.writer(), "{header}").map_err(|e| file.error(e))?;
-        self.file = Some(file);
-        Ok(())
-    }
+const FOLLOWERS: &[Column] = &[
+    col("t", Kind::Time),
+    col("id", Kind::UInt),
+    col("x", Kind::Float(S)),
+    col("y", Kind::Float(S)),
+    col("vx", Kind::Float(S)),
+    col("vy", Kind::Float(S)),
+    col("mesh", Kind::UInt),
+    col("u", Kind::Float(S)),
+    col("v", Kind::Float(S)),
+];
 
-    /// Writes one line per item, each built by `row` into the reused buffer.
-    fn rows<T>(
-        &mut self,
-        items: impl Iterator<Item = T>,
-        mut row: impl FnMut(&mut String, T),
-    ) -> Result<(), SinkError> {
-        let Self { path, file, line } = self;
-        let file = file.as_mut().ok_or_else(|| format!("{} written before the run began", path.display()))?;
-        for item in items {
-            line.clear();
-            row(line, item);
-            line.push('\n');
-            file.writer().write_all(line.as_bytes()).map_err(|e| file.error(e))?;
-        }
-        Ok(())
-    }
+const METRICS: &[Column] = &[
+    col("t", Kind::Time),
+    col("tracking_error", Kind::Float(T)),
+    col("coverage_error", Kind::OptFloat(T)),
+    col("max_strain", Kind::Float(T)),
+    col("min_clearance", Kind::Float(T)),
+    col("followers_outside", Kind::UInt),
+    col("reference_lag", Kind::Float(T)),
+    col("min_follower_clearance", Kind::Float(T)),
+    col("max_penetration", Kind::Float(T)),
+];
 
-    fn commit(&mut self) -> Result<Vec<PathBuf>, SinkError> {
-        match self.file.take() {
-            Some(f) => Ok(vec![f.commit()?]),
-            None => Ok(Vec::new()),
-        }
-    }
-}
+const REFERENCE: &[Column] = &[
+    col("t", Kind::Time),
+    col("sigma", Kind::Float(S)),
+    col("x", Kind::Float(S)),
+    col("y", Kind::Float(S)),
+    col("vx", Kind::Float(S)),
+    col("vy", Kind::Float(S)),
+];
+
+const OBSTACLES: &[Column] = &[
+    col("t", Kind::Time),
+    col("id", Kind::UInt),
+    col("x", Kind::Float(S)),
+    col("y", Kind::Float(S)),
+    col("rotation_deg", Kind::Float(S)),
+];
 
 /// Writes `leaders.csv`: `t,id,x,y,vx,vy`, one row per leader (id 1..M) per recorded time.
 #[derive(Debug)]
-pub struct LeadersCsv(CsvFile);
+pub struct LeadersCsv(TableFile);
 
 impl LeadersCsv {
     /// A sink writing `dir/leaders.csv`.
     pub fn new(dir: &Path) -> Self {
-        Self(CsvFile::new(dir, names::LEADERS_CSV))
+        Self::in_format(dir, TableFormat::Csv)
+    }
+
+    /// A sink writing `dir/leaders.csv` or `dir/leaders.parquet`.
+    pub fn in_format(dir: &Path, format: TableFormat) -> Self {
+        Self(TableFile::new(dir, "leaders", format, LEADERS))
     }
 }
 
 impl Sink for LeadersCsv {
     fn name(&self) -> &str {
-        names::LEADERS_CSV
+        self.0.file_name()
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.0.open("t,id,x,y,vx,vy")
+        self.0.open()
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
-        let rows = frame.leader_positions.iter().zip(frame.leader_velocities).enumerate();
-        self.0.rows(rows, |line, (k, (p, v))| {
-            line.push_str(frame.t_text);
-            push_row(line, k + 1, &[p.x, p.y, v.x, v.y]);
-        })
+        let t = Cell::Time(frame.t_text, frame.t_s);
+        for (k, (p, v)) in frame.leader_positions.iter().zip(frame.leader_velocities).enumerate() {
+            let id = Cell::UInt(k as u64 + 1);
+            self.0.row(&[t, id, Cell::Float(p.x), Cell::Float(p.y), Cell::Float(v.x), Cell::Float(v.y)])?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
@@ -91,37 +107,38 @@ impl Sink for LeadersCsv {
 /// time; `mesh` 1..M/2−1 (0 outside the domain) and `u,v` its virtual coordinates, both from
 /// the state at `t`.
 #[derive(Debug)]
-pub struct FollowersCsv(CsvFile);
+pub struct FollowersCsv(TableFile);
 
 impl FollowersCsv {
     /// A sink writing `dir/followers.csv`.
     pub fn new(dir: &Path) -> Self {
-        Self(CsvFile::new(dir, names::FOLLOWERS_CSV))
+        Self::in_format(dir, TableFormat::Csv)
+    }
+
+    /// A sink writing `dir/followers.csv` or `dir/followers.parquet`.
+    pub fn in_format(dir: &Path, format: TableFormat) -> Self {
+        Self(TableFile::new(dir, "followers", format, FOLLOWERS))
     }
 }
 
 impl Sink for FollowersCsv {
     fn name(&self) -> &str {
-        names::FOLLOWERS_CSV
+        self.0.file_name()
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.0.open("t,id,x,y,vx,vy,mesh,u,v")
+        self.0.open()
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
         let Some(f) = frame.followers else { return Ok(()) };
-        let rows = f.positions.iter().zip(f.velocities).zip(f.locations).enumerate();
-        self.0.rows(rows, |line, (i, ((p, v), l))| {
-            line.push_str(frame.t_text);
-            push_row(line, i + 1, &[p.x, p.y, v.x, v.y]);
-            line.push(',');
-            line.push_str(itoa::Buffer::new().format(l.mesh));
-            for x in [l.p_virtual.x, l.p_virtual.y] {
-                line.push(',');
-                push_fixed(line, x, STATE_DECIMALS);
-            }
-        })
+        let t = Cell::Time(frame.t_text, frame.t_s);
+        for (i, ((p, v), l)) in f.positions.iter().zip(f.velocities).zip(f.locations).enumerate() {
+            let (id, mesh) = (Cell::UInt(i as u64 + 1), Cell::UInt(l.mesh as u64));
+            let (u, w) = (Cell::Float(l.p_virtual.x), Cell::Float(l.p_virtual.y));
+            self.0.row(&[t, id, Cell::Float(p.x), Cell::Float(p.y), Cell::Float(v.x), Cell::Float(v.y), mesh, u, w])?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
@@ -134,48 +151,42 @@ impl Sink for FollowersCsv {
 /// state at `t` (`coverage_error` empty without followers or when the cells could not be
 /// computed; `min_follower_clearance` `inf` without followers or obstacles).
 #[derive(Debug)]
-pub struct MetricsCsv(CsvFile);
+pub struct MetricsCsv(TableFile);
 
 impl MetricsCsv {
     /// A sink writing `dir/metrics.csv`.
     pub fn new(dir: &Path) -> Self {
-        Self(CsvFile::new(dir, names::METRICS_CSV))
+        Self::in_format(dir, TableFormat::Csv)
+    }
+
+    /// A sink writing `dir/metrics.csv` or `dir/metrics.parquet`.
+    pub fn in_format(dir: &Path, format: TableFormat) -> Self {
+        Self(TableFile::new(dir, "metrics", format, METRICS))
     }
 }
 
 impl Sink for MetricsCsv {
     fn name(&self) -> &str {
-        names::METRICS_CSV
+        self.0.file_name()
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.0.open(
-            "t,tracking_error,coverage_error,max_strain,min_clearance,followers_outside,reference_lag,\
-             min_follower_clearance,max_penetration",
-        )
+        self.0.open()
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
         let m = frame.metrics;
-        self.0.rows(std::iter::once(m), |line, m| {
-            line.push_str(frame.t_text);
-            line.push(',');
-            push_fixed(line, m.tracking_error_m, TIME_DECIMALS);
-            line.push(',');
-            if let Some(e) = m.coverage_error {
-                push_fixed(line, e, TIME_DECIMALS);
-            }
-            for x in [m.max_strain, m.min_clearance_m] {
-                line.push(',');
-                push_fixed(line, x, TIME_DECIMALS);
-            }
-            line.push(',');
-            line.push_str(itoa::Buffer::new().format(m.followers_outside));
-            for x in [m.reference_lag_m, m.min_follower_clearance_m, m.max_penetration_m] {
-                line.push(',');
-                push_fixed(line, x, TIME_DECIMALS);
-            }
-        })
+        self.0.row(&[
+            Cell::Time(frame.t_text, frame.t_s),
+            Cell::Float(m.tracking_error_m),
+            Cell::OptFloat(m.coverage_error),
+            Cell::Float(m.max_strain),
+            Cell::Float(m.min_clearance_m),
+            Cell::UInt(m.followers_outside as u64),
+            Cell::Float(m.reference_lag_m),
+            Cell::Float(m.min_follower_clearance_m),
+            Cell::Float(m.max_penetration_m),
+        ])
     }
 
     fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
@@ -188,33 +199,34 @@ impl Sink for MetricsCsv {
 /// ‖Γ(t) − c_x(t)‖ can be recomputed from it and `leaders.csv`. With the governed reference
 /// (`leaders.reference = "governed"`) σ lags the planned time law while the body lags.
 #[derive(Debug)]
-pub struct ReferenceCsv(CsvFile);
+pub struct ReferenceCsv(TableFile);
 
 impl ReferenceCsv {
     /// A sink writing `dir/reference.csv`.
     pub fn new(dir: &Path) -> Self {
-        Self(CsvFile::new(dir, names::REFERENCE_CSV))
+        Self::in_format(dir, TableFormat::Csv)
+    }
+
+    /// A sink writing `dir/reference.csv` or `dir/reference.parquet`.
+    pub fn in_format(dir: &Path, format: TableFormat) -> Self {
+        Self(TableFile::new(dir, "reference", format, REFERENCE))
     }
 }
 
 impl Sink for ReferenceCsv {
     fn name(&self) -> &str {
-        names::REFERENCE_CSV
+        self.0.file_name()
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.0.open("t,sigma,x,y,vx,vy")
+        self.0.open()
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
         let r = frame.reference;
-        self.0.rows(std::iter::once(r), |line, r| {
-            line.push_str(frame.t_text);
-            for x in [r.s_m, r.position.x, r.position.y, r.velocity.x, r.velocity.y] {
-                line.push(',');
-                push_fixed(line, x, STATE_DECIMALS);
-            }
-        })
+        let (p, v) = (r.position, r.velocity);
+        let t = Cell::Time(frame.t_text, frame.t_s);
+        self.0.row(&[t, Cell::Float(r.s_m), Cell::Float(p.x), Cell::Float(p.y), Cell::Float(v.x), Cell::Float(v.y)])
     }
 
     fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {
@@ -227,7 +239,7 @@ impl Sink for ReferenceCsv {
 /// the index i of `world.obstacles[i]`). Only for worlds with moving obstacles.
 #[derive(Debug)]
 pub struct ObstaclesCsv {
-    file: CsvFile,
+    file: TableFile,
     moving: Vec<usize>,
 }
 
@@ -235,36 +247,37 @@ impl ObstaclesCsv {
     /// A sink writing `dir/obstacles.csv` for the obstacles `moving` (indices in
     /// `world.obstacles`).
     pub fn new(dir: &Path, moving: Vec<usize>) -> Self {
-        Self { file: CsvFile::new(dir, names::OBSTACLES_CSV), moving }
+        Self::in_format(dir, moving, TableFormat::Csv)
+    }
+
+    /// A sink writing `dir/obstacles.csv` or `dir/obstacles.parquet`.
+    pub fn in_format(dir: &Path, moving: Vec<usize>, format: TableFormat) -> Self {
+        Self { file: TableFile::new(dir, "obstacles", format, OBSTACLES), moving }
     }
 }
 
 impl Sink for ObstaclesCsv {
     fn name(&self) -> &str {
-        names::OBSTACLES_CSV
+        self.file.file_name()
     }
 
     fn begin(&mut self, _start: &RunStart<'_>) -> Result<(), SinkError> {
-        self.file.open("t,id,x,y,rotation_deg")
+        self.file.open()
     }
 
     fn record(&mut self, frame: &Frame<'_>) -> Result<(), SinkError> {
         let obstacles = frame.world.obstacles();
-        self.file.rows(self.moving.iter(), |line, &i| {
+        let t = Cell::Time(frame.t_text, frame.t_s);
+        for &i in &self.moving {
             let shape = obstacles[i].shape();
             let p = shape.reference_point();
             let rotation_deg = match shape {
                 herd_core::ObstacleShape::Rectangle { rotation_rad, .. } => rotation_rad.to_degrees(),
                 _ => 0.0,
             };
-            line.push_str(frame.t_text);
-            line.push(',');
-            line.push_str(&i.to_string());
-            for x in [p.x, p.y, rotation_deg] {
-                line.push(',');
-                push_fixed(line, x, STATE_DECIMALS);
-            }
-        })
+            self.file.row(&[t, Cell::UInt(i as u64), Cell::Float(p.x), Cell::Float(p.y), Cell::Float(rotation_deg)])?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, _end: &RunEnd<'_>) -> Result<Vec<PathBuf>, SinkError> {

@@ -15,6 +15,7 @@
 pub mod csv;
 mod figures;
 mod run_files;
+pub mod table;
 
 pub use figures::FigureSink;
 pub use run_files::RunFiles;
@@ -69,6 +70,14 @@ pub mod names {
         PATHS_CSV,
         REPLANS_CSV,
         OBSTACLES_CSV,
+        "leaders.parquet",
+        "followers.parquet",
+        "metrics.parquet",
+        "reference.parquet",
+        "path.parquet",
+        "paths.parquet",
+        "replans.parquet",
+        "obstacles.parquet",
         PATH_SVG,
         SCENARIO_TOML,
         SNAPSHOTS_SVG,
@@ -180,12 +189,13 @@ pub trait Sink: Send {
 /// `scenario.toml`, then the figures and replay (`output.figures`, `output.replay`).
 pub fn standard_sinks(scenario: &LoadedScenario, mode: RunMode, out_dir: &Path) -> Vec<Box<dyn Sink>> {
     let output = &scenario.config.output;
-    let mut sinks: Vec<Box<dyn Sink>> = vec![Box::new(csv::LeadersCsv::new(out_dir))];
+    let format = output.format;
+    let mut sinks: Vec<Box<dyn Sink>> = vec![Box::new(csv::LeadersCsv::in_format(out_dir, format))];
     if mode == RunMode::Full && output.followers {
-        sinks.push(Box::new(csv::FollowersCsv::new(out_dir)));
+        sinks.push(Box::new(csv::FollowersCsv::in_format(out_dir, format)));
     }
-    sinks.push(Box::new(csv::MetricsCsv::new(out_dir)));
-    sinks.push(Box::new(csv::ReferenceCsv::new(out_dir)));
+    sinks.push(Box::new(csv::MetricsCsv::in_format(out_dir, format)));
+    sinks.push(Box::new(csv::ReferenceCsv::in_format(out_dir, format)));
     let moving: Vec<usize> = scenario
         .config
         .world
@@ -196,9 +206,9 @@ pub fn standard_sinks(scenario: &LoadedScenario, mode: RunMode, out_dir: &Path) 
         .map(|(i, _)| i)
         .collect();
     if !moving.is_empty() {
-        sinks.push(Box::new(csv::ObstaclesCsv::new(out_dir, moving)));
+        sinks.push(Box::new(csv::ObstaclesCsv::in_format(out_dir, moving, format)));
     }
-    sinks.push(Box::new(RunFiles::new(out_dir)));
+    sinks.push(Box::new(RunFiles::in_format(out_dir, format)));
     if output.figures || output.replay {
         sinks.push(Box::new(FigureSink::new(out_dir, output.figures, output.replay)));
     }
