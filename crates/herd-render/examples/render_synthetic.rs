@@ -1,9 +1,11 @@
 //! Renders every figure of a synthetic run into a folder, to look at them.
 //!
 //! ```text
-//! cargo run -p herd-render --example render_synthetic -- [OUT_DIR] [FRAMES] [FOLLOWERS]
+//! cargo run -p herd-render --example render_synthetic -- [OUT_DIR] [FRAMES] [FOLLOWERS] [online]
 //! ```
-//! Defaults: `target/herd-render-example`, 400 frames (0.05 s apart), 200 followers.
+//! Defaults: `target/herd-render-example`, 400 frames (0.05 s apart), 200 followers; `online`
+//! draws the recording planned online (path versions, obstacles sensed late, a moving and a
+//! non-convex obstacle, springs coloured by strain).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -20,8 +22,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let frames: usize = args.next().map_or(Ok(400), |s| s.parse())?;
     let followers: usize = args.next().map_or(Ok(200), |s| s.parse())?;
 
+    let online = args.next().as_deref() == Some("online");
     let started = Instant::now();
-    let rec = synthetic_recording(frames, 0.05, followers);
+    let rec = if online {
+        synthetic::synthetic_online_recording(frames, 0.05, followers)
+    } else {
+        synthetic_recording(frames, 0.05, followers)
+    };
     // A staircase "grid path" next to the smoothed one, as a planner would give.
     let grid_path: Vec<_> =
         rec.scene.reference_path.iter().map(|p| herd_core::Vec2::new(p.x, (p.y * 4.0).round() / 4.0)).collect();

@@ -74,6 +74,52 @@ pub enum RenderError {
         /// Width along v, metres.
         width: f64,
     },
+    /// The discovery times are not one per obstacle.
+    #[error("the scene has {expected} obstacles but {found} discovery times (give one per obstacle, or none)")]
+    DiscoveryCount {
+        /// Obstacles in the scene.
+        expected: usize,
+        /// Discovery times given.
+        found: usize,
+    },
+    /// A moving obstacle's track is malformed.
+    #[error("obstacle track {track} {problem}")]
+    ObstacleTrack {
+        /// Index into `RunRecording::obstacle_tracks`.
+        track: usize,
+        /// What is wrong.
+        problem: &'static str,
+    },
+    /// The strain bound e* is not finite and positive.
+    #[error("strain bound e* = {value} must be finite and positive")]
+    BadStrainBound {
+        /// The value given.
+        value: f64,
+    },
+    /// A snapshot time cannot be used.
+    #[error("snapshot time {index} ({t_s} s) {problem}")]
+    SnapshotTimes {
+        /// Index into the snapshot times.
+        index: usize,
+        /// The time, seconds.
+        t_s: f64,
+        /// What is wrong: not finite, outside the run, not after the previous one, or a bad
+        /// count.
+        problem: &'static str,
+    },
+    /// The GIF options cannot be used.
+    #[error("GIF {what} = {value} is out of range ({range})")]
+    GifOptions {
+        /// `"fps"` or `"width_px"`.
+        what: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        range: &'static str,
+    },
+    /// GIF encoding failed.
+    #[error("GIF encoding failed: {0}")]
+    Gif(#[from] gif::EncodingError),
     /// There is nothing finite to plot (every value is NaN or infinite).
     #[error("no finite values to plot for {what}")]
     NoFiniteData {

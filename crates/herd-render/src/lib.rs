@@ -4,10 +4,13 @@
 //! data ([`RunRecording`], [`Scene`]) and renders:
 //!
 //! - `path.svg` — the planned path over the world ([`render_path_svg`]);
-//! - `snapshots.svg` / `.png` — the paper's Fig. 3, four panels at ¼, ½, ¾ and the end of the
-//!   run ([`render_snapshots_svg`], [`render_snapshots_png`]);
-//! - `errors.svg` / `.png` — the paper's Fig. 4, E_Γ and E_c over time
+//! - `snapshots.svg` / `.png` — the paper's Fig. 3: an overview of the run and one panel per
+//!   snapshot time (by default ¼, ½, ¾ and the end), each framing the swarm
+//!   ([`render_snapshots_svg`], [`render_snapshots_png`]);
+//! - `errors.svg` / `.png` — the paper's Fig. 4, E_Γ and E_c (log axis) over time
 //!   ([`render_errors_svg`], [`render_errors_png`]);
+//! - `strain.svg` / `.png` — the largest spring strain over time with the Lemma's bound e*
+//!   ([`render_strain_svg`], [`render_strain_png`]);
 //! - `virtual.svg` — Fig. 2(iii), the followers' Voronoi cells in the virtual rectangle
 //!   ([`render_virtual_svg`]);
 //! - `replay.html` — one self-contained animated page, no network access
@@ -37,7 +40,7 @@
 //! }
 //! let files = render_run_files(&rec, &FigureSelection { replay: None, ..FigureSelection::default() })?;
 //! let names: Vec<_> = files.iter().map(|f| f.name).collect();
-//! assert_eq!(names, ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png"]);
+//! assert_eq!(names, ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "strain.svg", "strain.png"]);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
@@ -70,11 +73,13 @@ mod synthetic;
 pub use error::{RenderError, SweepDataError};
 pub use figures::{
     render_errors_png, render_errors_svg, render_path_svg, render_snapshots_png, render_snapshots_svg,
-    render_virtual_svg,
+    render_strain_png, render_strain_svg, render_virtual_svg,
 };
-pub use model::{Frame, MetricsSample, RunRecording, Scene, VirtualSnapshot};
+pub use model::{
+    Frame, MAX_SNAPSHOTS, MetricsSample, ObstacleTrack, PathVersion, RunRecording, Scene, VirtualSnapshot,
+};
 pub use outputs::{
     ERRORS_PNG, ERRORS_SVG, FigureSelection, PATH_SVG, REPLAY_HTML, RenderedFile, SNAPSHOTS_PNG, SNAPSHOTS_SVG,
-    VIRTUAL_SVG, render_run_files,
+    STRAIN_PNG, STRAIN_SVG, VIRTUAL_SVG, render_run_files,
 };
 pub use replay::{ReplayOptions, render_replay_html};

@@ -2,7 +2,8 @@
 //! written. Writing is the caller's (the simulation writes each file atomically).
 
 use crate::figures::{
-    render_errors_png, render_errors_svg, render_snapshots_png, render_snapshots_svg, render_virtual_svg,
+    render_errors_png, render_errors_svg, render_snapshots_png, render_snapshots_svg, render_strain_png,
+    render_strain_svg, render_virtual_svg,
 };
 use crate::replay::{ReplayOptions, render_replay_html};
 use crate::{RenderError, RunRecording};
@@ -17,6 +18,10 @@ pub const SNAPSHOTS_PNG: &str = "snapshots.png";
 pub const ERRORS_SVG: &str = "errors.svg";
 /// The paper's Fig. 4 as PNG ([`crate::render_errors_png`]).
 pub const ERRORS_PNG: &str = "errors.png";
+/// The largest spring strain over time with the Lemma's bound, SVG ([`crate::render_strain_svg`]).
+pub const STRAIN_SVG: &str = "strain.svg";
+/// [`STRAIN_SVG`] as PNG ([`crate::render_strain_png`]).
+pub const STRAIN_PNG: &str = "strain.png";
 /// Fig. 2(iii), the virtual rectangle ([`crate::render_virtual_svg`]).
 pub const VIRTUAL_SVG: &str = "virtual.svg";
 /// The animated replay page ([`crate::render_replay_html`]).
@@ -25,7 +30,7 @@ pub const REPLAY_HTML: &str = "replay.html";
 /// Which run outputs [`render_run_files`] renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FigureSelection {
-    /// The static figures: snapshots and errors (SVG and PNG), and `virtual.svg` if
+    /// The static figures: snapshots, errors and strain (SVG and PNG), and `virtual.svg` if
     /// `virtual_view` is set.
     pub figures: bool,
     /// With `figures`: also `virtual.svg`, when the recording has a final virtual snapshot
@@ -53,7 +58,13 @@ pub struct RenderedFile {
 
 /// Renders the outputs of a recorded run that `selection` asks for, in the order they are
 /// to be written: [`SNAPSHOTS_SVG`], [`SNAPSHOTS_PNG`], [`ERRORS_SVG`], [`ERRORS_PNG`],
-/// [`VIRTUAL_SVG`] (figures), then [`REPLAY_HTML`]. A recording without frames gives none;
+/// [`STRAIN_SVG`], [`STRAIN_PNG`], [`VIRTUAL_SVG`] (figures), then [`REPLAY_HTML`].
+///
+/// Everything drawn comes from the recording, which a run's recorded outputs determine: the
+/// frames (`leaders.csv`, `followers.csv`), the metrics (`metrics.csv`), the followed path
+/// (`path.csv`), the path versions (`paths.csv`, `replans.csv`), the moving obstacles
+/// (`obstacles.csv`), the scene and snapshot times (`scenario.toml`), the final virtual
+/// snapshot and the discovery times; so the same recording gives the same bytes. A recording without frames gives none;
 /// `virtual.svg` needs `virtual_view` and a final virtual snapshot. Fails on the first
 /// figure that cannot be rendered.
 pub fn render_run_files(rec: &RunRecording, selection: &FigureSelection) -> Result<Vec<RenderedFile>, RenderError> {
@@ -67,6 +78,8 @@ pub fn render_run_files(rec: &RunRecording, selection: &FigureSelection) -> Resu
         put(SNAPSHOTS_PNG, render_snapshots_png(rec)?);
         put(ERRORS_SVG, render_errors_svg(rec)?.into_bytes());
         put(ERRORS_PNG, render_errors_png(rec)?);
+        put(STRAIN_SVG, render_strain_svg(rec)?.into_bytes());
+        put(STRAIN_PNG, render_strain_png(rec)?);
         if selection.virtual_view && rec.final_virtual.is_some() {
             put(VIRTUAL_SVG, render_virtual_svg(rec)?.into_bytes());
         }

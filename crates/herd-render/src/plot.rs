@@ -8,13 +8,16 @@
 use std::sync::OnceLock;
 
 use herd_core::{Aabb2, Vec2};
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::register_font;
+use plotters::style::text_anchor;
 
 use crate::RenderError;
-use crate::model::{Frame, Scene};
+use crate::model::{Frame, ObstacleAt, Scene};
 
 /// The font family every figure uses (the embedded Noto Sans Regular).
 pub(crate) const FONT: &str = "sans-serif";
@@ -40,6 +43,10 @@ pub(crate) mod colour {
     pub const GRID_PATH: RGBColor = RGBColor(150, 150, 150);
     /// Coverage error curve.
     pub const COVERAGE: RGBColor = RGBColor(200, 90, 20);
+    /// Planned path versions (faint).
+    pub const VERSION: RGBColor = RGBColor(120, 70, 170);
+    /// Strain curve.
+    pub const STRAIN: RGBColor = RGBColor(110, 60, 150);
 }
 
 /// Registers the embedded font with plotters, once per process.
@@ -125,18 +132,59 @@ pub(crate) fn plain_chart<'a, DB: DrawingBackend<ErrorType: 'static>>(
     y_desc: &str,
 ) -> Result<Chart<'a, DB>, RenderError> {
     let mut chart = chart_builder(area).build_cartesian_2d(x.0..x.1, y.0..y.1).map_err(RenderError::draw)?;
-    chart
-        .configure_mesh()
-        .bold_line_style(BLACK.mix(0.10))
+    let mut mesh = chart.configure_mesh();
+    house_mesh(&mut mesh, x_desc, y_desc).y_labels(6).draw().map_err(RenderError::draw)?;
+    Ok(chart)
+}
+
+/// The axis style of every chart: a faint grid, labelled axes, the embedded font.
+fn house_mesh<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+    x_desc: &str,
+    y_desc: &str,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.bold_line_style(BLACK.mix(0.10))
         .light_line_style(TRANSPARENT)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 16))
         .x_labels(8)
-        .y_labels(6)
-        .draw()
-        .map_err(RenderError::draw)?;
+}
+
+/// A log-axis tick label: values 1, 2 and 5 × 10^k only, plain between 0.001 and 10 000,
+/// else `2e-5`; other values get no label.
+pub(crate) fn log_tick(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let e = v.log10().floor();
+    let mantissa = v / 10f64.powf(e);
+    let Some(m) = [1.0, 2.0, 5.0, 10.0].into_iter().find(|m| (mantissa - m).abs() < 1e-6 * m) else {
+        return String::new();
+    };
+    let (m, e) = if m == 10.0 { (1.0, e + 1.0) } else { (m, e) };
+    if (-3.0..4.0).contains(&e) {
+        let decimals = (-e).max(0.0) as usize;
+        format!("{:.decimals$}", m * 10f64.powf(e))
+    } else {
+        format!("{m}e{e}")
+    }
+}
+
+/// A chart over `x` × `y` with `y` on a log axis (`y.0 > 0`), labelled axes and a faint grid.
+pub(crate) fn log_chart<'a, DB: DrawingBackend<ErrorType: 'static>>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: (f64, f64),
+    y: (f64, f64),
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, LogCoord<f64>>>, RenderError> {
+    let mut chart =
+        chart_builder(area).build_cartesian_2d(x.0..x.1, (y.0..y.1).log_scale()).map_err(RenderError::draw)?;
+    let y_tick = |v: &f64| log_tick(*v);
+    let mut mesh = chart.configure_mesh();
+    house_mesh(&mut mesh, x_desc, y_desc).y_labels(12).y_label_formatter(&y_tick).draw().map_err(RenderError::draw)?;
     Ok(chart)
 }
 
@@ -206,6 +254,133 @@ pub(crate) fn finite_polygon(points: &[Vec2]) -> Option<Vec<(f64, f64)>> {
     (v.len() >= 3).then_some(v)
 }
 
+/// The data rectangle `(x0, x1, y0, y1)` a chart shows.
+pub(crate) fn chart_view<DB: DrawingBackend>(chart: &Chart<'_, DB>) -> (f64, f64, f64, f64) {
+    let (x, y) = (chart.x_range(), chart.y_range());
+    (x.start, x.end, y.start, y.end)
+}
+
+fn inside(p: (f64, f64), r: (f64, f64, f64, f64)) -> bool {
+    p.0 >= r.0 && p.0 <= r.1 && p.1 >= r.2 && p.1 <= r.3
+}
+
+/// Clips a polyline to the rectangle `r` (Liang–Barsky per segment): the runs inside.
+/// Plotters clamps points outside the chart onto its border, which would bend lines.
+pub(crate) fn clip_polyline(line: &[(f64, f64)], r: (f64, f64, f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for w in line.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+        let mut keep = true;
+        for (p, q) in [(-dx, a.0 - r.0), (dx, r.1 - a.0), (-dy, a.1 - r.2), (dy, r.3 - a.1)] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    keep = false;
+                }
+            } else {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if !keep || t0 > t1 {
+            if cur.len() > 1 {
+                runs.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            continue;
+        }
+        let p0 = (a.0 + t0 * dx, a.1 + t0 * dy);
+        let p1 = (a.0 + t1 * dx, a.1 + t1 * dy);
+        if cur.last() != Some(&p0) {
+            if cur.len() > 1 {
+                runs.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            cur.push(p0);
+        }
+        cur.push(p1);
+        if t1 < 1.0 {
+            runs.push(std::mem::take(&mut cur));
+        }
+    }
+    if cur.len() > 1 {
+        runs.push(cur);
+    }
+    runs
+}
+
+/// Clips a polygon (convex or not) to the rectangle `r` (Sutherland–Hodgman against the four
+/// sides, which is exact for a convex window); fewer than three points when nothing is left.
+pub(crate) fn clip_polygon(poly: &[(f64, f64)], r: (f64, f64, f64, f64)) -> Vec<(f64, f64)> {
+    if poly.iter().all(|&p| inside(p, r)) {
+        return poly.to_vec();
+    }
+    let mut out = poly.to_vec();
+    // (axis, bound, keep values above the bound)
+    for (axis, bound, above) in [(0, r.0, true), (0, r.1, false), (1, r.2, true), (1, r.3, false)] {
+        let input = std::mem::take(&mut out);
+        let n = input.len();
+        let val = |p: (f64, f64)| if axis == 0 { p.0 } else { p.1 };
+        let keep = |p: (f64, f64)| if above { val(p) >= bound } else { val(p) <= bound };
+        for i in 0..n {
+            let (a, b) = (input[i], input[(i + 1) % n]);
+            if keep(a) {
+                out.push(a);
+            }
+            if keep(a) != keep(b) {
+                let t = (bound - val(a)) / (val(b) - val(a));
+                out.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+            }
+        }
+    }
+    out
+}
+
+/// Draws a filled polygon clipped to the chart.
+pub(crate) fn fill_polygon<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    poly: &[(f64, f64)],
+    style: ShapeStyle,
+) -> Result<(), RenderError> {
+    let clipped = clip_polygon(poly, chart_view(chart));
+    if clipped.len() >= 3 {
+        chart.draw_series(std::iter::once(Polygon::new(clipped, style))).map_err(RenderError::draw)?;
+    }
+    Ok(())
+}
+
+/// Draws a line (finite points) clipped to the chart, solid or dashed.
+pub(crate) fn stroke_line<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    line: &[(f64, f64)],
+    style: ShapeStyle,
+    dashed: bool,
+) -> Result<(), RenderError> {
+    for run in clip_polyline(line, chart_view(chart)) {
+        if dashed {
+            chart.draw_series(DashedLineSeries::new(run, 9, 6, style)).map_err(RenderError::draw)?;
+        } else {
+            chart.draw_series(std::iter::once(PathElement::new(run, style))).map_err(RenderError::draw)?;
+        }
+    }
+    Ok(())
+}
+
+/// The finite points of `points` that the chart shows.
+pub(crate) fn visible<'p, DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    points: impl IntoIterator<Item = &'p Vec2>,
+) -> Vec<(f64, f64)> {
+    let r = chart_view(chart);
+    points.into_iter().filter_map(pt).filter(|&p| inside(p, r)).collect()
+}
+
 /// A circle as a closed polygon in data coordinates.
 pub(crate) fn circle_points(c: Vec2, r: f64, segments: usize) -> Vec<(f64, f64)> {
     (0..=segments)
@@ -224,45 +399,59 @@ pub(crate) fn draw_polyline<DB: DrawingBackend<ErrorType: 'static>>(
     dashed: bool,
 ) -> Result<(), RenderError> {
     for run in finite_runs(points) {
-        if dashed {
-            chart.draw_series(DashedLineSeries::new(run, 9, 6, style)).map_err(RenderError::draw)?;
-        } else {
-            chart.draw_series(std::iter::once(PathElement::new(run, style))).map_err(RenderError::draw)?;
+        stroke_line(chart, &run, style, dashed)?;
+    }
+    Ok(())
+}
+
+/// Draws the bounds frame, the obstacles where they are and their inflated outlines (faint):
+/// known obstacles filled with a solid outline, obstacles not yet sensed faded with a dashed
+/// outline. Outlines are exact polygons (possibly non-convex), filled as they are.
+pub(crate) fn draw_world<DB: DrawingBackend<ErrorType: 'static>>(
+    chart: &mut Chart<'_, DB>,
+    bounds: Aabb2,
+    obstacles: &[ObstacleAt],
+) -> Result<(), RenderError> {
+    let b = bounds;
+    let frame =
+        vec![(b.min.x, b.min.y), (b.max.x, b.min.y), (b.max.x, b.max.y), (b.min.x, b.max.y), (b.min.x, b.min.y)];
+    stroke_line(chart, &frame, BLACK.stroke_width(2), false)?;
+    for o in obstacles {
+        if let Some(mut poly) = finite_polygon(&o.inflated) {
+            poly.push(poly[0]);
+            let alpha = if o.known { 0.45 } else { 0.2 };
+            stroke_line(chart, &poly, colour::OBSTACLE.mix(alpha).stroke_width(1), false)?;
+        }
+    }
+    for o in obstacles {
+        if let Some(poly) = finite_polygon(&o.outline) {
+            let fill = if o.known { 0.85 } else { 0.12 };
+            fill_polygon(chart, &poly, colour::OBSTACLE.mix(fill).filled())?;
+            let mut closed = poly;
+            closed.push(closed[0]);
+            if o.known {
+                stroke_line(chart, &closed, colour::OBSTACLE.stroke_width(1), false)?;
+            } else {
+                stroke_line(chart, &closed, colour::OBSTACLE.mix(0.7).stroke_width(1), true)?;
+            }
         }
     }
     Ok(())
 }
 
-/// Draws the bounds frame, the obstacles (filled) and their inflated outlines (faint).
-pub(crate) fn draw_world<DB: DrawingBackend<ErrorType: 'static>>(
+/// Draws the path versions planned by `t_s`, thin and faint (the followed reference is drawn
+/// on top by the caller).
+pub(crate) fn draw_path_versions<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut Chart<'_, DB>,
     scene: &Scene,
-) -> Result<(), RenderError> {
-    let b = scene.bounds;
-    let frame =
-        vec![(b.min.x, b.min.y), (b.max.x, b.min.y), (b.max.x, b.max.y), (b.min.x, b.max.y), (b.min.x, b.min.y)];
-    chart.draw_series(std::iter::once(PathElement::new(frame, BLACK.stroke_width(2)))).map_err(RenderError::draw)?;
-    for outline in &scene.inflated_obstacles {
-        if let Some(mut poly) = finite_polygon(outline) {
-            poly.push(poly[0]);
-            chart
-                .draw_series(std::iter::once(PathElement::new(poly, colour::OBSTACLE.mix(0.45).stroke_width(1))))
-                .map_err(RenderError::draw)?;
-        }
+    t_s: f64,
+) -> Result<usize, RenderError> {
+    let mut n = 0;
+    for v in scene.versions_by(t_s) {
+        draw_polyline(chart, &v.path, colour::VERSION.mix(0.45).stroke_width(1), false)?;
+        n += 1;
     }
-    for outline in &scene.obstacles {
-        if let Some(poly) = finite_polygon(outline) {
-            chart
-                .draw_series(std::iter::once(Polygon::new(poly.clone(), colour::OBSTACLE.mix(0.85).filled())))
-                .map_err(RenderError::draw)?;
-            let mut closed = poly;
-            closed.push(closed[0]);
-            chart
-                .draw_series(std::iter::once(PathElement::new(closed, colour::OBSTACLE.stroke_width(1))))
-                .map_err(RenderError::draw)?;
-        }
-    }
-    Ok(())
+    Ok(n)
 }
 
 /// Draws the start marker and the goal disc of its radius.
@@ -275,23 +464,21 @@ pub(crate) fn draw_start_goal<DB: DrawingBackend<ErrorType: 'static>>(
         let r = if scene.goal_radius_m.is_finite() && scene.goal_radius_m > 0.0 { scene.goal_radius_m } else { 0.0 };
         if r > 0.0 {
             let disc = circle_points(scene.goal, r, 48);
-            chart
-                .draw_series(std::iter::once(Polygon::new(disc.clone(), colour::GOAL.mix(0.25).filled())))
-                .map_err(RenderError::draw)?;
-            chart
-                .draw_series(std::iter::once(PathElement::new(disc, colour::GOAL.stroke_width(2))))
-                .map_err(RenderError::draw)?;
+            fill_polygon(chart, &disc, colour::GOAL.mix(0.25).filled())?;
+            stroke_line(chart, &disc, colour::GOAL.stroke_width(2), false)?;
         }
+        let g = visible(chart, std::iter::once(&Vec2::new(g.0, g.1)));
         let s = chart
-            .draw_series(std::iter::once(Cross::new(g, 6, colour::GOAL.stroke_width(2))))
+            .draw_series(g.into_iter().map(|g| Cross::new(g, 6, colour::GOAL.stroke_width(2))))
             .map_err(RenderError::draw)?;
         if legend {
             s.label("goal").legend(|(x, y)| Circle::new((x + 10, y), 5, colour::GOAL.stroke_width(2)));
         }
     }
-    if let Some(s) = pt(&scene.start) {
+    if pt(&scene.start).is_some() {
+        let s = visible(chart, std::iter::once(&scene.start));
         let series = chart
-            .draw_series(std::iter::once(TriangleMarker::new(s, 8, colour::START.filled())))
+            .draw_series(s.into_iter().map(|s| TriangleMarker::new(s, 8, colour::START.filled())))
             .map_err(RenderError::draw)?;
         if legend {
             series.label("start").legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, colour::START.filled()));
@@ -318,47 +505,143 @@ pub(crate) fn ladder_edges(leader_count: usize) -> Vec<(usize, usize)> {
     edges
 }
 
-/// Draws the leader mesh (springs as thin lines, leaders as blue circles), the followers
-/// (dots) and the reference point of one frame.
+/// The rest length of each spring of [`ladder_edges`] (same order), from the rest lengths
+/// `(rung W, rail ℓ, diagonal)`.
+pub(crate) fn ladder_rest_lengths(leader_count: usize, rest: (f64, f64, f64)) -> Vec<f64> {
+    let rows = leader_count / 2;
+    let mut out = vec![rest.0; rows];
+    for _ in herd_core::ladder_meshes(leader_count) {
+        out.extend([rest.1, rest.1, rest.2, rest.2]);
+    }
+    out
+}
+
+/// The colour of a spring at relative strain `|ε| / e*`: the mesh colour at 0, orange at ½,
+/// red at 1 (the Lemma's bound), dark magenta beyond. The replay uses the same ramp.
+pub(crate) fn strain_colour(ratio: f64) -> RGBColor {
+    let lerp = |a: RGBColor, b: RGBColor, t: f64| {
+        let m = |x: u8, y: u8| (f64::from(x) + (f64::from(y) - f64::from(x)) * t).round() as u8;
+        RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
+    };
+    let orange = RGBColor(235, 150, 0);
+    let red = RGBColor(215, 25, 28);
+    match ratio {
+        r if !r.is_finite() || r >= 1.0 => RGBColor(140, 0, 110),
+        r if r >= 0.5 => lerp(orange, red, 2.0 * (r - 0.5)),
+        r => lerp(colour::MESH, orange, 2.0 * r.max(0.0)),
+    }
+}
+
+/// How springs are coloured: one colour, or by strain (e* and each edge's rest length).
+#[derive(Clone, Debug)]
+pub(crate) enum SpringStyle {
+    /// The mesh colour.
+    Plain,
+    /// By `|ε| / e*`, with the rest length of each edge.
+    Strain { bound: f64, rest: Vec<f64> },
+}
+
+impl SpringStyle {
+    /// By strain when the recording has e* and a valid virtual size, else plain.
+    pub(crate) fn of(rec: &crate::RunRecording) -> Self {
+        match (rec.strain_bound, rec.rest_lengths()) {
+            (Some(bound), Some(rest)) => Self::Strain { bound, rest: ladder_rest_lengths(rec.leader_count, rest) },
+            _ => Self::Plain,
+        }
+    }
+}
+
+/// Draws the leader mesh (springs as thin lines, coloured by `springs`), leaders as blue
+/// circles, the followers (dots) and the reference point of one frame, clipped to the chart.
 pub(crate) fn draw_swarm<DB: DrawingBackend<ErrorType: 'static>>(
     chart: &mut Chart<'_, DB>,
     frame: &Frame,
     edges: &[(usize, usize)],
-    leader_px: i32,
-    follower_px: i32,
-    legend: bool,
+    springs: &SpringStyle,
+    (leader_px, follower_px): (i32, i32),
 ) -> Result<(), RenderError> {
-    let s = chart
-        .draw_series(
-            frame.followers.iter().filter_map(pt).map(|p| Circle::new(p, follower_px, colour::FOLLOWER.filled())),
-        )
-        .map_err(RenderError::draw)?;
-    if legend {
-        s.label("followers").legend(|(x, y)| Circle::new((x + 10, y), 3, colour::FOLLOWER.filled()));
-    }
-    let lines: Vec<_> =
-        edges.iter().filter_map(|&(a, b)| Some(vec![pt(frame.leaders.get(a)?)?, pt(frame.leaders.get(b)?)?])).collect();
-    let s = chart
-        .draw_series(lines.into_iter().map(|l| PathElement::new(l, colour::MESH.mix(0.8).stroke_width(1))))
-        .map_err(RenderError::draw)?;
-    if legend {
-        s.label("springs").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour::MESH.stroke_width(1)));
-    }
-    let s = chart
-        .draw_series(frame.leaders.iter().filter_map(pt).map(|p| Circle::new(p, leader_px, colour::LEADER.filled())))
-        .map_err(RenderError::draw)?;
-    if legend {
-        s.label("leaders").legend(|(x, y)| Circle::new((x + 10, y), 5, colour::LEADER.filled()));
-    }
+    let followers = visible(chart, &frame.followers);
     chart
-        .draw_series(frame.leaders.iter().filter_map(pt).map(|p| Circle::new(p, leader_px, BLACK.stroke_width(1))))
+        .draw_series(followers.into_iter().map(|p| Circle::new(p, follower_px, colour::FOLLOWER.filled())))
         .map_err(RenderError::draw)?;
-    if let Some(r) = frame.reference_point.as_ref().and_then(pt) {
-        let s =
-            chart.draw_series(std::iter::once(Cross::new(r, 5, BLACK.stroke_width(2)))).map_err(RenderError::draw)?;
-        if legend {
-            s.label("Γ(t)").legend(|(x, y)| Cross::new((x + 10, y), 4, BLACK.stroke_width(2)));
-        }
+    for (e, &(a, b)) in edges.iter().enumerate() {
+        let (Some(pa), Some(pb)) = (frame.leaders.get(a), frame.leaders.get(b)) else { continue };
+        let (Some(qa), Some(qb)) = (pt(pa), pt(pb)) else { continue };
+        let c = match springs {
+            SpringStyle::Plain => colour::MESH.mix(0.8),
+            SpringStyle::Strain { bound, rest } => {
+                let l0 = rest.get(e).copied().unwrap_or(f64::NAN);
+                strain_colour(((pa - pb).norm() - l0).abs() / l0 / bound).mix(0.9)
+            }
+        };
+        stroke_line(chart, &[qa, qb], c.stroke_width(1), false)?;
+    }
+    let leaders = visible(chart, &frame.leaders);
+    chart
+        .draw_series(leaders.iter().map(|&p| Circle::new(p, leader_px, colour::LEADER.filled())))
+        .map_err(RenderError::draw)?;
+    chart
+        .draw_series(leaders.iter().map(|&p| Circle::new(p, leader_px, BLACK.stroke_width(1))))
+        .map_err(RenderError::draw)?;
+    if let Some(r) = frame.reference_point.as_ref() {
+        let r = visible(chart, std::iter::once(r));
+        chart.draw_series(r.into_iter().map(|r| Cross::new(r, 5, BLACK.stroke_width(2)))).map_err(RenderError::draw)?;
+    }
+    Ok(())
+}
+
+/// The mark of one legend entry.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Swatch {
+    /// A line of this colour and width, dashed or not.
+    Line(RGBColor, u32, bool),
+    /// A filled dot of this radius.
+    Dot(RGBColor, i32),
+    /// A filled square.
+    Patch(RGBColor),
+    /// A faded square with a dashed outline (an obstacle not yet sensed).
+    DashedPatch(RGBColor),
+    /// A cross.
+    Cross(RGBColor),
+}
+
+/// Draws a legend as one row of entries centred in `area` (outside every chart's data).
+pub(crate) fn draw_legend_strip<DB: DrawingBackend<ErrorType: 'static>>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Swatch, String)],
+) -> Result<(), RenderError> {
+    let font = TextStyle::from((FONT, 15).into_font());
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(_, label)| area.estimate_text_size(label, &font).map_or(8 * label.len() as i32, |(w, _)| w as i32))
+        .collect();
+    let total: i32 = widths.iter().map(|w| w + 28 + 22).sum();
+    let (w, h) = area.dim_in_pixel();
+    let mut x = ((w as i32 - total) / 2).max(4);
+    let y = h as i32 / 2;
+    for ((swatch, label), tw) in entries.iter().zip(widths) {
+        let d = match *swatch {
+            Swatch::Line(c, width, false) => {
+                area.draw(&PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(width)))
+            }
+            Swatch::Line(c, width, true) => {
+                let s = c.stroke_width(width);
+                area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], s))
+                    .and_then(|_| area.draw(&PathElement::new(vec![(x + 14, y), (x + 22, y)], s)))
+            }
+            Swatch::Dot(c, r) => area.draw(&Circle::new((x + 11, y), r, c.filled())),
+            Swatch::Patch(c) => area.draw(&Rectangle::new([(x + 3, y - 7), (x + 19, y + 7)], c.mix(0.85).filled())),
+            Swatch::DashedPatch(c) => {
+                area.draw(&Rectangle::new([(x + 3, y - 7), (x + 19, y + 7)], c.mix(0.12).filled())).and_then(|_| {
+                    area.draw(&Rectangle::new([(x + 3, y - 7), (x + 19, y + 7)], c.mix(0.7).stroke_width(1)))
+                })
+            }
+            Swatch::Cross(c) => area.draw(&Cross::new((x + 11, y), 5, c.stroke_width(2))),
+        };
+        d.map_err(RenderError::draw)?;
+        let style = font.clone().pos(text_anchor::Pos::new(text_anchor::HPos::Left, text_anchor::VPos::Center));
+        area.draw(&Text::new(label.clone(), (x + 28, y), style)).map_err(RenderError::draw)?;
+        x += tw + 28 + 22;
     }
     Ok(())
 }
@@ -401,6 +684,76 @@ mod tests {
         for pair in [(0, 2), (1, 3), (0, 3), (1, 2), (0, 1), (8, 9)] {
             assert!(e.contains(&pair), "{pair:?}");
         }
+    }
+
+    #[test]
+    fn log_ticks_label_one_two_five_per_decade() {
+        assert_eq!(log_tick(0.01), "0.01");
+        assert_eq!(log_tick(0.2), "0.2");
+        assert_eq!(log_tick(5.0), "5");
+        assert_eq!(log_tick(1000.0), "1000");
+        assert_eq!(log_tick(2e-5), "2e-5");
+        assert_eq!(log_tick(0.3), "");
+        assert_eq!(log_tick(0.0), "");
+    }
+
+    #[test]
+    fn clipping_keeps_what_the_view_shows() {
+        let r = (0.0, 10.0, 0.0, 10.0);
+        // A line leaving and re-entering the view gives two runs ending on the border.
+        let runs = clip_polyline(&[(5.0, 5.0), (15.0, 5.0), (15.0, 8.0), (5.0, 8.0)], r);
+        assert_eq!(runs, vec![vec![(5.0, 5.0), (10.0, 5.0)], vec![(10.0, 8.0), (5.0, 8.0)]]);
+        assert!(clip_polyline(&[(11.0, 0.0), (12.0, 5.0)], r).is_empty());
+        // A non-convex U crossing the right border keeps its notch.
+        let u = [(6.0, 2.0), (7.0, 2.0), (7.0, 6.0), (9.0, 6.0), (9.0, 2.0), (12.0, 2.0), (12.0, 8.0), (6.0, 8.0)];
+        let c = clip_polygon(&u, r);
+        assert!(c.contains(&(10.0, 2.0)) && c.contains(&(10.0, 8.0)) && c.contains(&(7.0, 6.0)));
+        assert!((shoelace(&c) - (24.0 - 8.0)).abs() < 1e-12, "area {}", shoelace(&c));
+        assert!(clip_polygon(&[(20.0, 20.0), (21.0, 20.0), (21.0, 21.0)], r).len() < 3);
+    }
+
+    fn shoelace(p: &[(f64, f64)]) -> f64 {
+        (0..p.len()).map(|i| p[i].0 * p[(i + 1) % p.len()].1 - p[(i + 1) % p.len()].0 * p[i].1).sum::<f64>() / 2.0
+    }
+
+    #[test]
+    fn non_convex_obstacles_are_filled_as_they_are_in_png() {
+        ensure_font().unwrap();
+        let (w, h) = (300u32, 300u32);
+        let mut rgb = vec![255u8; (w * h * 3) as usize];
+        let u: Vec<Vec2> =
+            [(1.0, 1.0), (3.0, 1.0), (3.0, 7.0), (7.0, 7.0), (7.0, 1.0), (9.0, 1.0), (9.0, 9.0), (1.0, 9.0)]
+                .iter()
+                .map(|&(x, y)| Vec2::new(x, y))
+                .collect();
+        let obstacle = ObstacleAt { outline: u, inflated: vec![], known: true };
+        let probe = {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            let mut chart = plain_chart(&root, (0.0, 10.0), (0.0, 10.0), "x", "y").unwrap();
+            let bounds = Aabb2::new(Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0));
+            draw_world(&mut chart, bounds, &[obstacle]).unwrap();
+            let px = |x: f64, y: f64| chart.backend_coord(&(x, y));
+            let probe = [px(5.0, 4.0), px(2.0, 4.0), px(5.0, 8.0)];
+            root.present().unwrap();
+            probe
+        };
+        let red = |(x, y): (i32, i32)| {
+            let i = 3 * (y as usize * w as usize + x as usize);
+            rgb[i] > 180 && rgb[i + 1] < 120 && rgb[i + 2] < 120
+        };
+        assert!(!red(probe[0]), "the notch of the U is not filled");
+        assert!(red(probe[1]) && red(probe[2]), "the arms and the bar are filled");
+    }
+
+    #[test]
+    fn strain_colours_run_from_the_mesh_colour_to_red_at_the_bound() {
+        assert_eq!(strain_colour(0.0), colour::MESH);
+        assert_eq!(strain_colour(1.0 - 1e-12), RGBColor(215, 25, 28));
+        assert_eq!(strain_colour(1.5), strain_colour(f64::NAN));
+        let e = ladder_edges(10);
+        assert_eq!(ladder_rest_lengths(10, (1.0, 2.0, 3.0)).len(), e.len());
+        // Rungs first, then per mesh two rails and two diagonals.
+        assert_eq!(ladder_rest_lengths(6, (1.0, 2.0, 3.0)), [1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0, 2.0, 2.0, 3.0, 3.0]);
     }
 
     #[test]

@@ -9,7 +9,7 @@
 
 use herd_core::{Aabb2, Obstacle, ObstacleShape, Vec2, World, geom::right_normal};
 
-use herd_render::{MetricsSample, RunRecording, Scene, VirtualSnapshot};
+use herd_render::{MetricsSample, ObstacleTrack, PathVersion, RunRecording, Scene, VirtualSnapshot};
 
 /// Leaders of the synthetic ladder.
 const LEADERS: usize = 10;
@@ -171,6 +171,50 @@ pub fn synthetic_recording(frames: usize, dt_s: f64, followers: usize) -> RunRec
         let cells = voronoi_cells(&uv, length, width, reach);
         rec.final_virtual = Some(VirtualSnapshot { t_s: t_end, followers_uv: uv, cells });
     }
+    rec
+}
+
+/// The non-convex U-shaped obstacle of [`synthetic_online_recording`] (counter-clockwise;
+/// its notch `[11, 12] × [2.4, 3.6]` opens downwards).
+pub const U_SHAPE: [(f64, f64); 8] =
+    [(10.0, 2.4), (11.0, 2.4), (11.0, 3.6), (12.0, 3.6), (12.0, 2.4), (13.0, 2.4), (13.0, 4.2), (10.0, 4.2)];
+
+/// The speed of the moving obstacle of [`synthetic_online_recording`], m/s along x.
+pub const MOVER_SPEED_MPS: f64 = 0.3;
+
+/// [`synthetic_recording`] as if planned online in a partly unknown world with traffic: two
+/// more obstacles (5: the non-convex [`U_SHAPE`], 6: a disc of radius 0.5 starting at
+/// (6, −3.8) and moving along +x at [`MOVER_SPEED_MPS`]); discovery times 0 → 0 s, 1 → 9 s,
+/// 2 → 2 s, 3 → never, 4 → 12 s, 5 → 0 s; three path versions (planned at 0, ⅓ and ⅔ of the
+/// run, each bent 0.3 m further down after its planning point); and the Lemma's e*.
+pub fn synthetic_online_recording(frames: usize, dt_s: f64, followers: usize) -> RunRecording {
+    let mut rec = synthetic_recording(frames, dt_s, followers);
+    let u: Vec<Vec2> = U_SHAPE.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    let mover = ObstacleShape::Circle { center: Vec2::new(6.0, -3.8), radius: 0.5 };
+    let mut obstacles: Vec<Obstacle> = synthetic_world().obstacles().to_vec();
+    obstacles.push(Obstacle::new(ObstacleShape::Polygon { points: u }).expect("a simple polygon"));
+    obstacles.push(Obstacle::new(mover).expect("a disc"));
+    let world = World::new(rec.scene.bounds, obstacles).expect("valid bounds");
+    let old = rec.scene.clone();
+    rec.scene = Scene::from_world(&world, 0.5, old.reference_path, old.start, old.goal, old.goal_radius_m);
+    rec.scene.obstacle_discovered_s = vec![Some(0.0), Some(9.0), Some(2.0), None, Some(12.0), Some(0.0)];
+    let duration = dt_s * frames.saturating_sub(1) as f64;
+    rec.scene.path_versions = (0..3)
+        .map(|v| {
+            let planned_at_s = duration * v as f64 / 3.0;
+            let from_x = 5.5 + 14.0 * v as f64 / 3.0;
+            let path = rec
+                .scene
+                .reference_path
+                .iter()
+                .map(|p| if v > 0 && p.x > from_x { Vec2::new(p.x, p.y - 0.3 * v as f64) } else { *p })
+                .collect();
+            PathVersion { version: v, planned_at_s, path }
+        })
+        .collect();
+    let offsets = rec.frames.iter().map(|f| (f.t_s, Vec2::new(MOVER_SPEED_MPS * f.t_s, 0.0))).collect();
+    rec.obstacle_tracks = vec![ObstacleTrack { obstacle: 5, offsets }];
+    rec.strain_bound = Some(3.0 - 2.0 * std::f64::consts::SQRT_2);
     rec
 }
 

@@ -8,10 +8,11 @@ mod synthetic;
 use herd_core::Vec2;
 use herd_render::{
     ERRORS_PNG, ERRORS_SVG, FigureSelection, REPLAY_HTML, RenderError, ReplayOptions, RunRecording, SNAPSHOTS_PNG,
-    SNAPSHOTS_SVG, VIRTUAL_SVG, render_errors_png, render_errors_svg, render_path_svg, render_replay_html,
-    render_run_files, render_snapshots_png, render_snapshots_svg, render_virtual_svg,
+    SNAPSHOTS_SVG, STRAIN_PNG, STRAIN_SVG, VIRTUAL_SVG, render_errors_png, render_errors_svg, render_path_svg,
+    render_replay_html, render_run_files, render_snapshots_png, render_snapshots_svg, render_strain_svg,
+    render_virtual_svg,
 };
-use synthetic::synthetic_recording;
+use synthetic::{synthetic_online_recording, synthetic_recording};
 
 /// Checks that tags nest properly (a rough XML well-formedness check: no DTD, no CDATA) and
 /// returns the number of opening tags per element name, in name order.
@@ -66,32 +67,101 @@ fn same_input_gives_byte_identical_files() {
     assert_eq!(render_virtual_svg(&rec).unwrap(), render_virtual_svg(&rec).unwrap());
     let opts = ReplayOptions::default();
     assert_eq!(render_replay_html(&rec, &opts).unwrap(), render_replay_html(&rec, &opts).unwrap());
+    let online = synthetic_online_recording(60, 0.05, 30);
+    assert_eq!(
+        render_run_files(&online, &FigureSelection::default()).unwrap(),
+        render_run_files(&online, &FigureSelection::default()).unwrap()
+    );
     // A recording rebuilt from scratch (new allocations) gives the same bytes too.
     let again = synthetic_recording(60, 0.05, 30);
     assert_eq!(render_snapshots_png(&rec).unwrap(), render_snapshots_png(&again).unwrap());
 }
 
 #[test]
-fn snapshot_svg_is_well_formed_with_four_panels_at_the_quarter_times() {
+fn snapshot_svg_is_well_formed_with_an_overview_and_four_panels_at_the_quarter_times() {
     // 81 frames at 0.25 s: t = 0..20 s; panels at 5, 10, 15, 20 s.
     let rec = synthetic_recording(81, 0.25, 7);
     let svg = render_snapshots_svg(&rec).unwrap();
     let counts = check_xml(&svg);
     assert_eq!(counts["svg"], 1);
     let texts = svg_texts(&svg);
-    for label in ["(i) t = 5.00 s", "(ii) t = 10.00 s", "(iii) t = 15.00 s", "(iv) t = 20.00 s"] {
+    for label in
+        ["(i) t = 5.00 s", "(ii) t = 10.00 s", "(iii) t = 15.00 s", "(iv) t = 20.00 s", "overview: the whole run"]
+    {
         assert_eq!(texts.iter().filter(|t| *t == label).count(), 1, "panel label {label:?} in {texts:?}");
     }
-    // Leaders: 10 per panel, each a blue disc (plus one legend disc).
-    let circles = svg.matches("<circle").count();
-    assert_eq!(circles, 4 * (10 * 2 + 7) + 2, "leader fills and outlines, followers, 2 legend marks");
+    // Leaders: 10 per panel, each a blue disc with an outline; followers: 7 per panel; one
+    // legend dot each, in the legend strip under the panels.
+    assert_eq!(svg.matches("<circle").count(), 4 * (10 * 2 + 7) + 2, "leader fills and outlines, followers, legend");
     assert_eq!(svg.matches("fill=\"#1E64D2\"").count(), 4 * 10 + 1, "leader discs");
-    // Followers: 7 per panel plus a legend dot.
     assert_eq!(svg.matches("fill=\"#148C46\"").count(), 4 * 7 + 1, "follower dots");
-    // Obstacles filled once per panel (4 obstacles).
-    // Per panel: 4 filled obstacles, the goal disc and the start triangle.
-    assert_eq!(svg.matches("<polygon").count(), 4 * (4 + 2), "obstacle, goal and start polygons");
+    // The overview shows all 4 obstacles, the goal disc and the start.
+    assert!(svg.matches("<polygon").count() >= 4 + 2);
+    for entry in ["obstacle", "reference path", "head c_x", "springs", "leaders", "followers", "Γ(t)"] {
+        assert!(texts.iter().any(|t| t == entry), "legend entry {entry:?}");
+    }
     assert!(texts.iter().any(|t| t == "x (m)") && texts.iter().any(|t| t == "y (m)"));
+    // The legend is outside the data: below the last panel's x axis label.
+    let legend_y = text_ys(&svg, "reference path")[0];
+    let axis_y = text_ys(&svg, "x (m)").into_iter().fold(0, i32::max);
+    assert!(legend_y > axis_y, "legend at y = {legend_y}, last axis label at {axis_y}");
+}
+
+/// The `y` attributes of the `<text>` elements whose content is `content`.
+fn text_ys(svg: &str, content: &str) -> Vec<i32> {
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            let (attrs, rest) = t.split_once('>')?;
+            (rest.split("</text>").next()?.trim() == content).then(|| {
+                let y = attrs.split(" y=\"").nth(1).unwrap();
+                y[..y.find('"').unwrap()].parse().unwrap()
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn snapshot_times_set_the_panels() {
+    let mut rec = synthetic_recording(81, 0.25, 7);
+    rec.snapshot_times_s = Some(vec![2.0, 12.5]);
+    let texts = svg_texts(&render_snapshots_svg(&rec).unwrap());
+    assert!(texts.contains(&"(i) t = 2.00 s".to_owned()) && texts.contains(&"(ii) t = 12.50 s".to_owned()));
+    assert!(!texts.iter().any(|t| t.starts_with("(iii)")), "{texts:?}");
+    rec.snapshot_times_s = Some(vec![12.5, 2.0]);
+    let err = render_snapshots_png(&rec).unwrap_err();
+    assert_eq!(err.to_string(), "snapshot time 1 (2 s) is not after the previous time");
+}
+
+/// Polygons drawn faded (obstacles not yet sensed).
+fn faded_polygons(svg: &str) -> usize {
+    svg.matches("<polygon opacity=\"0.12\"").count()
+}
+
+#[test]
+fn online_runs_draw_versions_sensed_and_moving_obstacles() {
+    let mut rec = synthetic_online_recording(81, 0.25, 7);
+    rec.snapshot_times_s = Some(vec![20.0]);
+    let svg = render_snapshots_svg(&rec).unwrap();
+    check_xml(&svg);
+    let texts = svg_texts(&svg);
+    for entry in ["not yet sensed", "planned versions", "obstacle track", "springs, by |ε|/e* (red: e*)"] {
+        assert!(texts.iter().any(|t| t == entry), "legend entry {entry:?}: {texts:?}");
+    }
+    // At 20 s only obstacle 3 (never sensed) is faded: once in the overview, once in the
+    // panel (the swarm is beside it).
+    assert_eq!(faded_polygons(&svg), 2);
+    // With full knowledge nothing is faded; at 5 s the U (sensed at 12 s) is faded too.
+    let mut full = rec.clone();
+    full.scene.obstacle_discovered_s.clear();
+    assert_eq!(faded_polygons(&render_snapshots_svg(&full).unwrap()), 0);
+    rec.snapshot_times_s = Some(vec![10.0]);
+    assert_eq!(faded_polygons(&render_snapshots_svg(&rec).unwrap()), 1 + 2, "overview: 3; panel at 10 s: 3 and 4");
+    // Three versions, planned at 0, 6.67 and 13.3 s: faint lines drawn by 10 s are two.
+    let versions = |svg: &str| svg.matches("stroke=\"#7846AA\"").count();
+    let at_20 = versions(&svg);
+    let at_10 = versions(&render_snapshots_svg(&rec).unwrap());
+    assert!(at_20 > at_10 && at_10 > 0, "{at_20} {at_10}");
 }
 
 #[test]
@@ -100,10 +170,25 @@ fn errors_svg_has_both_panels_with_units() {
     let svg = render_errors_svg(&rec).unwrap();
     check_xml(&svg);
     let texts = svg_texts(&svg);
-    for want in ["E_Γ (m)", "E_c (m)", "t (s)"] {
+    for want in ["E_Γ (m)", "E_c (virtual m)", "t (s)", "0.1", "1"] {
         assert!(texts.iter().any(|t| t == want), "missing axis label {want:?}: {texts:?}");
     }
     assert!(svg.matches("<polyline").count() >= 2);
+}
+
+#[test]
+fn strain_svg_draws_the_lemma_bound_when_given() {
+    let mut rec = synthetic_online_recording(50, 0.1, 4);
+    let svg = render_strain_svg(&rec).unwrap();
+    check_xml(&svg);
+    let texts = svg_texts(&svg);
+    assert!(texts.iter().any(|t| t == "e* (MATH §3)") && texts.iter().any(|t| t == "max |ε| (strain, –)"));
+    assert!(texts[0].ends_with("e* = 0.1716"), "{}", texts[0]);
+    rec.strain_bound = None;
+    let svg = render_strain_svg(&rec).unwrap();
+    assert!(!svg_texts(&svg).iter().any(|t| t.contains("e*")));
+    rec.metrics.clear();
+    assert!(matches!(render_strain_svg(&rec), Err(RenderError::NoMetrics { .. })));
 }
 
 #[test]
@@ -215,10 +300,22 @@ fn render_run_files_lists_every_selected_file_in_order() {
         render_run_files(&rec, &sel).unwrap().iter().map(|f| f.name).collect()
     };
     let all = FigureSelection::default();
-    assert_eq!(names(all), [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, VIRTUAL_SVG, REPLAY_HTML]);
     assert_eq!(
         names(all),
-        ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html"]
+        [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, STRAIN_SVG, STRAIN_PNG, VIRTUAL_SVG, REPLAY_HTML]
+    );
+    assert_eq!(
+        names(all),
+        [
+            "snapshots.svg",
+            "snapshots.png",
+            "errors.svg",
+            "errors.png",
+            "strain.svg",
+            "strain.png",
+            "virtual.svg",
+            "replay.html"
+        ]
     );
     for f in render_run_files(&rec, &all).unwrap() {
         assert!(f.bytes.len() > 1000, "{}", f.name);
@@ -227,17 +324,18 @@ fn render_run_files_lists_every_selected_file_in_order() {
     let files = render_run_files(&rec, &all).unwrap();
     assert_eq!(files[0].bytes, render_snapshots_svg(&rec).unwrap().into_bytes());
     assert_eq!(files[3].bytes, render_errors_png(&rec).unwrap());
-    assert_eq!(files[5].bytes, render_replay_html(&rec, &ReplayOptions::default()).unwrap().into_bytes());
+    assert_eq!(files[4].bytes, render_strain_svg(&rec).unwrap().into_bytes());
+    assert_eq!(files[7].bytes, render_replay_html(&rec, &ReplayOptions::default()).unwrap().into_bytes());
     // The selection and the recording decide what is rendered.
     assert_eq!(
         names(FigureSelection { virtual_view: false, ..all }),
-        [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, REPLAY_HTML]
+        [SNAPSHOTS_SVG, SNAPSHOTS_PNG, ERRORS_SVG, ERRORS_PNG, STRAIN_SVG, STRAIN_PNG, REPLAY_HTML]
     );
     assert_eq!(names(FigureSelection { figures: false, ..all }), [REPLAY_HTML]);
     assert!(names(FigureSelection { figures: false, replay: None, ..all }).is_empty());
     let mut no_virtual = rec.clone();
     no_virtual.final_virtual = None;
-    assert_eq!(render_run_files(&no_virtual, &all).unwrap().len(), 5);
+    assert_eq!(render_run_files(&no_virtual, &all).unwrap().len(), 7);
     let mut no_frames = rec.clone();
     no_frames.frames.clear();
     assert!(render_run_files(&no_frames, &all).unwrap().is_empty());
