@@ -267,7 +267,7 @@ fn replay_is_self_contained_and_embeds_the_data() {
     let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
     assert!(!html.contains("http://") && !html.contains("https://"), "network reference in the page");
     assert!(!html.contains("<link") && !html.contains(" src=") && !html.contains("@import") && !html.contains("url("));
-    assert!(html.contains("<canvas id=\"view\">") && html.contains("id=\"slider\"") && html.contains("id=\"speed\""));
+    assert!(html.contains("<canvas id=\"view\"") && html.contains("id=\"slider\"") && html.contains("id=\"speed\""));
     assert!(html.contains("id=\"play\""));
     let start = html.find("id=\"replay-data\">").unwrap() + "id=\"replay-data\">".len();
     let end = start + html[start..].find("</script>").unwrap();
@@ -287,10 +287,19 @@ fn replay_of_800_frames_and_2000_followers_stays_small() {
     let mb = html.len() as f64 / 1e6;
     assert!(mb < 15.0, "replay is {mb:.1} MB");
     assert!(html.contains("\"frame_stride\":1,"), "all 800 frames kept");
-    // 20 000 followers are thinned to the 5 000 cap.
+    // The crowd's size (601 frames at 0.1 s, 2 000 followers): at most half of the
+    // 3 692 025 bytes the varint-text encoding of version 1 took.
+    let rec = synthetic_recording(601, 0.1, 2000);
+    let bytes = render_replay_html(&rec, &ReplayOptions::default()).unwrap().len();
+    eprintln!("crowd-sized replay: {bytes} bytes");
+    assert!(bytes <= 3_692_025 / 2, "crowd-sized replay is {bytes} bytes");
+    // 20 000 followers are all shown; 40 000 are thinned to the 20 000 cap.
     let rec = synthetic_recording(50, 0.05, 20_000);
     let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
-    assert!(html.contains("\"follower_stride\":4,") && html.contains("\"follower_shown\":5000,"));
+    assert!(html.contains("\"follower_stride\":1,") && html.contains("\"follower_shown\":20000,"));
+    let rec = synthetic_recording(3, 0.05, 40_000);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    assert!(html.contains("\"follower_stride\":2,") && html.contains("\"follower_shown\":20000,"));
 }
 
 #[test]

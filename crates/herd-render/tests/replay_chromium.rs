@@ -1,6 +1,9 @@
 //! The replay page in a real browser: Debian's headless Chromium loads `replay.html`, runs
-//! its self-test (`?selftest=1`: steps the slider, checks the readout and the canvas, plays,
-//! pauses, changes speed), and takes a screenshot that must be a non-blank PNG.
+//! its self-test (`?selftest=1`: opens playing, steps the slider, checks the readout and the
+//! canvas, zooms with the wheel and a pinch, pans by dragging, fits, follows the head, hovers
+//! and clicks a leader, shows the virtual view and its Voronoi cells, seeks by clicking the
+//! chart, plays, pauses, changes speed, measures the frame rate), and takes a screenshot that
+//! must be a non-blank PNG. A second page with 20 000 followers must draw at 30 fps or more.
 //!
 //! Without `/usr/bin/chromium` (or `$HERD_RENDER_CHROMIUM`) the test is skipped with a message, except under CI (`CI` set),
 //! where it fails: install it with `crates/herd-render/tests/install-chromium.sh`.
@@ -13,7 +16,7 @@ use std::time::{Duration, Instant};
 mod synthetic;
 
 use herd_render::{ReplayOptions, render_replay_html};
-use synthetic::synthetic_recording;
+use synthetic::{synthetic_online_recording, synthetic_recording};
 
 /// Debian's chromium; `HERD_RENDER_CHROMIUM` may point elsewhere.
 fn chromium_path() -> PathBuf {
@@ -83,8 +86,8 @@ fn file_url(path: &Path, query: &str) -> String {
     format!("file://{}{}", path.display(), query)
 }
 
-#[test]
-fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
+/// False (after saying why) when the test must be skipped; panics under CI without chromium.
+fn chromium_available() -> bool {
     if !chromium_path().exists() {
         let msg = format!(
             "chromium not found at {}: install Debian's chromium (bash crates/herd-render/tests/install-chromium.sh)",
@@ -94,6 +97,66 @@ fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
             panic!("{msg}");
         }
         eprintln!("SKIPPED: {msg}");
+        return false;
+    }
+    true
+}
+
+/// Runs the self-test of `html` and returns its report; fails on a JS or console error.
+fn selftest_report(html: &str, virtual_time: bool) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let page: PathBuf = dir.path().join("replay.html");
+    std::fs::write(&page, html).unwrap();
+    let profile = tempfile::tempdir().unwrap();
+    let mut args = vec!["--dump-dom".to_owned(), "--window-size=1400,900".to_owned()];
+    if virtual_time {
+        args.push("--virtual-time-budget=3000".into());
+    }
+    let (dom, stderr) = chromium(profile.path(), &args, &file_url(&page, "?selftest=1"));
+    let title = element_text(&dom, "<title>", "</title>");
+    let report = element_text(&dom, "<pre id=\"selftest\" class=\"note\">", "</pre>");
+    let js_errors = element_text(&dom, "<div id=\"errors\">", "</div>");
+    assert_eq!(title, "SELFTEST PASS", "self-test report:\n{report}\nJS errors: {js_errors}\nstderr: {stderr}");
+    assert!(report.starts_with("SELFTEST PASS\n") && !report.contains("FAIL"), "{report}");
+    assert!(js_errors.is_empty(), "JS errors: {js_errors}");
+    let errors = page_errors(&stderr);
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+    report
+}
+
+#[test]
+fn replay_of_20000_followers_draws_at_30_fps_in_headless_chromium() {
+    if !chromium_available() {
+        return;
+    }
+    // Real time (no virtual time budget): the self-test times 40 rasterised frames.
+    let rec = synthetic_recording(60, 0.1, 20_000);
+    let html = render_replay_html(&rec, &ReplayOptions::default()).unwrap();
+    let report = selftest_report(&html, false);
+    let line = report.lines().find(|l| l.contains("frame rate")).expect("a frame-rate line");
+    eprintln!("{line}");
+    assert!(line.starts_with("ok   frame rate ") && line.contains("drawing 20000 followers"), "{line}");
+}
+
+#[test]
+fn replay_of_an_online_run_passes_its_selftest() {
+    if !chromium_available() {
+        return;
+    }
+    let rec = synthetic_online_recording(80, 0.25, 60);
+    let report = selftest_report(&render_replay_html(&rec, &ReplayOptions::default()).unwrap(), true);
+    for step in [
+        "3 path versions by time",
+        "obstacles sensed: 2 at the start, 5 at the end",
+        "obstacle 5 moves by (5.92, 0.00) m",
+    ] {
+        assert!(report.contains(&format!("ok   {step}")), "missing step `{step}`: {report}");
+    }
+}
+
+#[test]
+fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
+    if !chromium_available() {
         return;
     }
     let started = Instant::now();
@@ -105,28 +168,32 @@ fn replay_page_runs_its_selftest_and_draws_in_headless_chromium() {
     std::fs::write(&page, &html).unwrap();
 
     // 1. Self-test, read back from the DOM.
-    let profile = tempfile::tempdir().unwrap();
-    let (dom, stderr) = chromium(
-        profile.path(),
-        &["--virtual-time-budget=3000".into(), "--dump-dom".into()],
-        &file_url(&page, "?selftest=1"),
-    );
-    let title = element_text(&dom, "<title>", "</title>");
-    let report = element_text(&dom, "<pre id=\"selftest\" class=\"note\">", "</pre>");
-    let js_errors = element_text(&dom, "<div id=\"errors\">", "</div>");
-    assert_eq!(title, "SELFTEST PASS", "self-test report:\n{report}\nJS errors: {js_errors}\nstderr: {stderr}");
-    assert!(report.starts_with("SELFTEST PASS\n") && !report.contains("FAIL"), "{report}");
-    assert!(js_errors.is_empty(), "JS errors: {js_errors}");
+    let report = selftest_report(&html, true);
     for stop in [0, 29, 59, 89, 119] {
         assert!(report.contains(&format!("ok   slider {stop} shows frame {stop}\n")), "slider stop {stop}: {report}");
     }
-    for step in
-        ["leader 1 drawn in blue", "speed selector sets 4x", "play button starts", "playback advances", "pause button"]
-    {
+    for step in [
+        "the page opens playing",
+        "leader 1 drawn in blue",
+        "wheel zooms",
+        "drag pans the view",
+        "pinch zooms",
+        "key 0 fits the world",
+        "follow camera centres the head",
+        "hover shows leader 1, its speed and mesh",
+        "click selects leader 1",
+        "key V shows the virtual view beside the world",
+        "virtual view: 24 of 24 followers located in a mesh",
+        "key C: 24 Voronoi cells tile the rectangle",
+        "clicking the chart seeks",
+        "speed selector sets 4x",
+        "play button starts",
+        "playback advances",
+        "pause button",
+        "frame rate",
+    ] {
         assert!(report.contains(&format!("ok   {step}")), "missing step `{step}`: {report}");
     }
-    let errors = page_errors(&stderr);
-    assert!(errors.is_empty(), "console errors: {errors:#?}");
 
     // 2. Screenshot of the page at the last frame (the self-test leaves it there).
     let profile = tempfile::tempdir().unwrap();
