@@ -14,7 +14,9 @@
 //! - `virtual.svg` — Fig. 2(iii), the followers' Voronoi cells in the virtual rectangle
 //!   ([`render_virtual_svg`]);
 //! - `replay.html` — one self-contained animated page, no network access
-//!   ([`render_replay_html`]).
+//!   ([`render_replay_html`]);
+//! - an animated GIF of the run ([`render_gif`]; not among [`render_run_files`]' outputs
+//!   yet).
 //!
 //! [`render_run_files`] renders the run outputs a [`FigureSelection`] asks for, in the order
 //! they are written, under the file names of this crate ([`SNAPSHOTS_SVG`], …); writing them
@@ -55,6 +57,7 @@
 //! computes a control law, a Voronoi tessellation of live data, or a metric.
 #![warn(missing_docs)]
 
+mod animation;
 mod error;
 mod figures;
 mod model;
@@ -70,6 +73,7 @@ extern crate self as herd_render;
 #[cfg(test)]
 mod synthetic;
 
+pub use animation::{MAX_GIF_FRAMES, render_gif};
 pub use error::{RenderError, SweepDataError};
 pub use figures::{
     render_errors_png, render_errors_svg, render_path_svg, render_snapshots_png, render_snapshots_svg,
@@ -79,7 +83,7 @@ pub use model::{
     Frame, MAX_SNAPSHOTS, MetricsSample, ObstacleTrack, PathVersion, RunRecording, Scene, VirtualSnapshot,
 };
 pub use outputs::{
-    ERRORS_PNG, ERRORS_SVG, FigureSelection, PATH_SVG, REPLAY_HTML, RenderedFile, SNAPSHOTS_PNG, SNAPSHOTS_SVG,
-    STRAIN_PNG, STRAIN_SVG, VIRTUAL_SVG, render_run_files,
+    ERRORS_PNG, ERRORS_SVG, FigureSelection, PATH_SVG, REPLAY_GIF, REPLAY_HTML, RenderedFile, SNAPSHOTS_PNG,
+    SNAPSHOTS_SVG, STRAIN_PNG, STRAIN_SVG, VIRTUAL_SVG, render_run_files,
 };
 pub use replay::{ReplayOptions, render_replay_html};

@@ -26,6 +26,10 @@ pub const STRAIN_PNG: &str = "strain.png";
 pub const VIRTUAL_SVG: &str = "virtual.svg";
 /// The animated replay page ([`crate::render_replay_html`]).
 pub const REPLAY_HTML: &str = "replay.html";
+/// The run as an animated GIF ([`crate::render_gif`]; not rendered by [`render_run_files`]
+/// yet: [`FigureSelection`] has no field for it, so that its callers' struct literals keep
+/// compiling).
+pub const REPLAY_GIF: &str = "replay.gif";
 
 /// Which run outputs [`render_run_files`] renders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -77,8 +77,8 @@ pub(crate) fn to_svg(fig: &impl Figure) -> Result<String, RenderError> {
     Ok(out)
 }
 
-/// Renders a figure to PNG bytes (8-bit RGB, via the `png` crate).
-pub(crate) fn to_png(fig: &impl Figure) -> Result<Vec<u8>, RenderError> {
+/// Renders a figure to an 8-bit RGB buffer (rows top to bottom).
+pub(crate) fn render_rgb(fig: &impl Figure) -> Result<Vec<u8>, RenderError> {
     ensure_font()?;
     let (w, h) = fig.size();
     let mut rgb = vec![255u8; w as usize * h as usize * 3];
@@ -88,7 +88,13 @@ pub(crate) fn to_png(fig: &impl Figure) -> Result<Vec<u8>, RenderError> {
         fig.draw(&root)?;
         root.present().map_err(RenderError::draw)?;
     }
-    encode_png(&rgb, w, h)
+    Ok(rgb)
+}
+
+/// Renders a figure to PNG bytes (8-bit RGB, via the `png` crate).
+pub(crate) fn to_png(fig: &impl Figure) -> Result<Vec<u8>, RenderError> {
+    let (w, h) = fig.size();
+    encode_png(&render_rgb(fig)?, w, h)
 }
 
 /// Encodes an RGB buffer as PNG with fixed settings (deterministic bytes).
