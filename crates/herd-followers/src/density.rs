@@ -79,9 +79,80 @@ pub(crate) fn gaussian_value(components: &[GaussianComponent], q: Vec2) -> f64 {
     for c in components {
         let inv = 1.0 / (c.sigma * c.sigma);
         let d2 = (q - c.mean).norm_squared();
-        s += c.weight * inv / std::f64::consts::TAU * (-0.5 * d2 * inv).exp();
+        s += c.weight * inv / std::f64::consts::TAU * exp(-0.5 * d2 * inv);
     }
     s
+}
+
+/// Nodes per block of [`gaussian_values`].
+pub(crate) const NODE_BLOCK: usize = 64;
+
+/// `phi[k] = φ(origin + (rx[k], ry[k]))` for up to [`NODE_BLOCK`] nodes: the same arithmetic
+/// as [`gaussian_value`], node by node, in loops without branches or calls (they vectorise).
+#[inline]
+pub(crate) fn gaussian_values(components: &[GaussianComponent], origin: Vec2, rx: &[f64], ry: &[f64], phi: &mut [f64]) {
+    let len = phi.len().min(rx.len()).min(ry.len()).min(NODE_BLOCK);
+    let (rx, ry, phi) = (&rx[..len], &ry[..len], &mut phi[..len]);
+    phi.fill(0.0);
+    let mut arg = [0.0; NODE_BLOCK];
+    let arg = &mut arg[..len];
+    for c in components {
+        let inv = 1.0 / (c.sigma * c.sigma);
+        let coef = c.weight * inv / std::f64::consts::TAU;
+        let (mx, my) = (c.mean.x, c.mean.y);
+        for ((a, &x), &y) in arg.iter_mut().zip(rx).zip(ry) {
+            let (dx, dy) = ((origin.x + x) - mx, (origin.y + y) - my);
+            *a = -0.5 * (dx * dx + dy * dy) * inv;
+        }
+        for (p, &a) in phi.iter_mut().zip(arg.iter()) {
+            *p += coef * exp(a);
+        }
+    }
+}
+
+/// e^x to within about one unit in the last place, for every finite x (0 below −745.2,
+/// +∞ above 709.8), in plain arithmetic without branches or library calls, so that loops over
+/// it vectorise and its cost does not depend on the state of the vector unit: glibc's `exp`
+/// is VEX-encoded, and after AVX-512 code that used zmm16–31 (faer's GEMM kernels, which
+/// `tvd-c` runs) every return from it into SSE code paid a state-transition penalty, which made
+/// a Gaussian-density step 20× slower in a process that had run `tvd-c` before.
+///
+/// Cody–Waite reduction x = k ln 2 + r, |r| ≤ ln 2 / 2, a degree-13 Taylor polynomial for e^r
+/// (truncation below 5e-18) and the scale 2^k applied as two powers of two (exact down to the
+/// subnormal range).
+#[inline(always)]
+pub(crate) fn exp(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // ln 2 to 32 bits
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // ln 2 − LN2_HI
+    const INV_FACT: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let x = x.clamp(-745.2, 709.8);
+    let k = (x * std::f64::consts::LOG2_E + SHIFT) - SHIFT;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let mut p = INV_FACT[13];
+    for &c in INV_FACT[..13].iter().rev() {
+        p = p * r + c;
+    }
+    // 2^k = 2^k1 · 2^k2 with k1 = round(k / 2): both factors are normal for k in [−1075, 1025].
+    let k1 = (k * 0.5 + SHIFT) - SHIFT;
+    let k2 = k - k1;
+    let pow2 = |e: f64| f64::from_bits(((e + SHIFT).to_bits().wrapping_sub(SHIFT.to_bits()).wrapping_add(1023)) << 52);
+    p * pow2(k1) * pow2(k2)
 }
 
 /// Gauss–Legendre nodes and weights on [0, 1].
@@ -152,6 +223,43 @@ mod tests {
                 let approx: f64 = rule.iter().map(|&(x, w)| w * x.powi(deg as i32)).sum();
                 assert!((approx - 1.0 / (deg as f64 + 1.0)).abs() < 1e-14, "n={n} deg={deg}");
             }
+        }
+    }
+
+    #[test]
+    fn exp_is_within_an_ulp_or_two_of_std() {
+        let mut worst = 0.0f64;
+        let mut x = -745.0f64;
+        while x < 709.0 {
+            for y in [x, x + 1e-9, x + 0.123_456_789] {
+                let (got, want) = (exp(y), y.exp());
+                if want >= f64::MIN_POSITIVE {
+                    worst = worst.max(((got - want) / want).abs());
+                } else {
+                    assert!((got - want).abs() <= 2.0 * 4.9e-324, "{y}: {got:e} vs {want:e}");
+                }
+            }
+            x += 0.0137;
+        }
+        assert!(worst < 3.0 * f64::EPSILON, "relative error {worst:e}");
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-1e6), 0.0);
+        assert_eq!(exp(1e6), f64::INFINITY);
+    }
+
+    #[test]
+    fn batched_values_equal_the_pointwise_ones() {
+        let comps = [
+            GaussianComponent { mean: Vec2::new(0.3, 0.2), sigma: 0.4, weight: 1.0 },
+            GaussianComponent { mean: Vec2::new(-1.0, 0.5), sigma: 0.1, weight: 0.25 },
+        ];
+        let origin = Vec2::new(0.1, -0.2);
+        let rx: Vec<f64> = (0..NODE_BLOCK).map(|k| (k as f64 * 0.37).sin()).collect();
+        let ry: Vec<f64> = (0..NODE_BLOCK).map(|k| (k as f64 * 0.91).cos()).collect();
+        let mut phi = vec![0.0; 40];
+        gaussian_values(&comps, origin, &rx, &ry, &mut phi);
+        for k in 0..40 {
+            assert_eq!(phi[k], gaussian_value(&comps, origin + Vec2::new(rx[k], ry[k])), "{k}");
         }
     }
 

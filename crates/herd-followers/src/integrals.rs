@@ -1,7 +1,7 @@
 //! Cell integrals: area and centroid (shoelace), Gaussian-mixture mass and centroid by fan
 //! quadrature, and the ridge moments behind ∂C/∂p (exact for φ ≡ 1, Gauss–Legendre otherwise).
 
-use crate::density::{GaussianComponent, QuadratureRules, gaussian_value};
+use crate::density::{GaussianComponent, NODE_BLOCK, QuadratureRules, gaussian_values};
 use crate::homography::Mat2;
 use crate::polygon::cross;
 use herd_core::Vec2;
@@ -31,11 +31,14 @@ pub(crate) fn shoelace(poly: &[Vec2], origin: Vec2) -> (f64, Vec2) {
 }
 
 /// Mass and centroid over the fan triangulation (origin, v_k, v_{k+1}) of a convex polygon.
+/// The density is evaluated a block of nodes at a time ([`gaussian_values`]); the sums run
+/// over the nodes in the rule's order.
 #[inline]
 pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) -> (f64, Vec2) {
     let Mixture { components: comps, rules } = mixture;
     let m = poly.len();
     let (mut mass, mut first) = (0.0, Vec2::zeros());
+    let ([mut rx, mut ry, mut phi], mut w) = ([[0.0; NODE_BLOCK]; 3], [0.0; NODE_BLOCK]);
     for k in 0..m {
         let a = poly[k] - origin;
         let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
@@ -43,11 +46,19 @@ pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) 
         if area <= 0.0 {
             continue;
         }
-        for &(bc, w) in &rules.triangle {
-            let rel = a * bc[1] + b * bc[2];
-            let f = area * w * gaussian_value(comps, origin + rel);
-            mass += f;
-            first += rel * f;
+        for block in rules.triangle.chunks(NODE_BLOCK) {
+            let len = block.len();
+            for (j, &(bc, wj)) in block.iter().enumerate() {
+                rx[j] = a.x * bc[1] + b.x * bc[2];
+                ry[j] = a.y * bc[1] + b.y * bc[2];
+                w[j] = area * wj;
+            }
+            gaussian_values(comps, origin, &rx[..len], &ry[..len], &mut phi[..len]);
+            for (((&wj, &pj), &x), &y) in w[..len].iter().zip(&phi[..len]).zip(&rx[..len]).zip(&ry[..len]) {
+                let f = wj * pj;
+                mass += f;
+                first += Vec2::new(x, y) * f;
+            }
         }
     }
     (mass, origin + first / mass)
@@ -73,12 +84,22 @@ pub(crate) fn segment_moment_weighted(
 ) -> (Mat2, Mat2) {
     let Mixture { components: comps, rules } = mixture;
     let (mut sj, mut si) = (Mat2::zeros(), Mat2::zeros());
-    for &(t, w) in &rules.edge {
-        let q = a + (b - a) * t;
-        let f = w * gaussian_value(comps, q);
-        let qc = (q - c) * f;
-        sj += qc * (q - rj).transpose();
-        si += qc * (q - ri).transpose();
+    let [mut qx, mut qy, mut phi] = [[0.0; NODE_BLOCK]; 3];
+    let ab = b - a;
+    for block in rules.edge.chunks(NODE_BLOCK) {
+        let n = block.len();
+        for (k, &(t, _)) in block.iter().enumerate() {
+            qx[k] = a.x + ab.x * t;
+            qy[k] = a.y + ab.y * t;
+        }
+        gaussian_values(comps, Vec2::zeros(), &qx[..n], &qy[..n], &mut phi[..n]);
+        for (k, &(_, w)) in block.iter().enumerate() {
+            let q = Vec2::new(qx[k], qy[k]);
+            let f = w * phi[k];
+            let qc = (q - c) * f;
+            sj += qc * (q - rj).transpose();
+            si += qc * (q - ri).transpose();
+        }
     }
     (sj * len, si * len)
 }
