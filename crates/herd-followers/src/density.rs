@@ -84,28 +84,31 @@ pub(crate) fn gaussian_value(components: &[GaussianComponent], q: Vec2) -> f64 {
     s
 }
 
-/// Nodes per block of [`gaussian_values`].
+/// Nodes per block of [`gaussian_values`] (a multiple of [`LANES`]).
 pub(crate) const NODE_BLOCK: usize = 64;
+/// Partial sums kept per accumulator of the quadrature loops (fixed, so results do not depend
+/// on the instruction set).
+pub(crate) const LANES: usize = 4;
 
 /// `phi[k] = φ(origin + (rx[k], ry[k]))` for up to [`NODE_BLOCK`] nodes: the same arithmetic
 /// as [`gaussian_value`], node by node, in loops without branches or calls (they vectorise).
-#[inline]
+#[inline(always)]
 pub(crate) fn gaussian_values(components: &[GaussianComponent], origin: Vec2, rx: &[f64], ry: &[f64], phi: &mut [f64]) {
     let len = phi.len().min(rx.len()).min(ry.len()).min(NODE_BLOCK);
     let (rx, ry, phi) = (&rx[..len], &ry[..len], &mut phi[..len]);
-    phi.fill(0.0);
-    let mut arg = [0.0; NODE_BLOCK];
-    let arg = &mut arg[..len];
-    for c in components {
+    for (c_index, c) in components.iter().enumerate() {
         let inv = 1.0 / (c.sigma * c.sigma);
         let coef = c.weight * inv / std::f64::consts::TAU;
         let (mx, my) = (c.mean.x, c.mean.y);
-        for ((a, &x), &y) in arg.iter_mut().zip(rx).zip(ry) {
+        let term = |x: f64, y: f64| {
             let (dx, dy) = ((origin.x + x) - mx, (origin.y + y) - my);
-            *a = -0.5 * (dx * dx + dy * dy) * inv;
-        }
-        for (p, &a) in phi.iter_mut().zip(arg.iter()) {
-            *p += coef * exp(a);
+            coef * exp(-0.5 * (dx * dx + dy * dy) * inv)
+        };
+        // The first component starts the sum (0 + t = t exactly for t ≥ 0).
+        if c_index == 0 {
+            phi.iter_mut().zip(rx).zip(ry).for_each(|((p, &x), &y)| *p = term(x, y));
+        } else {
+            phi.iter_mut().zip(rx).zip(ry).for_each(|((p, &x), &y)| *p += term(x, y));
         }
     }
 }
@@ -256,7 +259,7 @@ mod tests {
         let origin = Vec2::new(0.1, -0.2);
         let rx: Vec<f64> = (0..NODE_BLOCK).map(|k| (k as f64 * 0.37).sin()).collect();
         let ry: Vec<f64> = (0..NODE_BLOCK).map(|k| (k as f64 * 0.91).cos()).collect();
-        let mut phi = vec![0.0; 40];
+        let mut phi = vec![f64::NAN; 40];
         gaussian_values(&comps, origin, &rx, &ry, &mut phi);
         for k in 0..40 {
             assert_eq!(phi[k], gaussian_value(&comps, origin + Vec2::new(rx[k], ry[k])), "{k}");

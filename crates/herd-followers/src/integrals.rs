@@ -1,7 +1,7 @@
 //! Cell integrals: area and centroid (shoelace), Gaussian-mixture mass and centroid by fan
 //! quadrature, and the ridge moments behind ∂C/∂p (exact for φ ≡ 1, Gauss–Legendre otherwise).
 
-use crate::density::{GaussianComponent, NODE_BLOCK, QuadratureRules, gaussian_values};
+use crate::density::{GaussianComponent, LANES, NODE_BLOCK, QuadratureRules, gaussian_values};
 use crate::homography::Mat2;
 use crate::polygon::cross;
 use herd_core::Vec2;
@@ -30,15 +30,63 @@ pub(crate) fn shoelace(poly: &[Vec2], origin: Vec2) -> (f64, Vec2) {
     if a2 > 0.0 { (0.5 * a2, origin + c / (3.0 * a2)) } else { (0.0, origin) }
 }
 
+/// Node buffers of the quadrature loops, kept by the caller (one per chunk of cells) so that
+/// no call initialises them.
+#[derive(Clone, Debug)]
+pub(crate) struct NodeScratch {
+    x: [f64; NODE_BLOCK],
+    y: [f64; NODE_BLOCK],
+    w: [f64; NODE_BLOCK],
+    phi: [f64; NODE_BLOCK],
+}
+
+impl Default for NodeScratch {
+    fn default() -> Self {
+        Self { x: [0.0; NODE_BLOCK], y: [0.0; NODE_BLOCK], w: [0.0; NODE_BLOCK], phi: [0.0; NODE_BLOCK] }
+    }
+}
+
+/// Sums of `w φ`, `w φ x` and `w φ y` over nodes, in [`LANES`] partial sums per quantity
+/// (node k goes to lane k mod [`LANES`]; the lanes are added at the end, (0 + 1) + (2 + 3)).
+#[derive(Clone, Copy, Debug, Default)]
+struct LaneSums {
+    m: [f64; LANES],
+    x: [f64; LANES],
+    y: [f64; LANES],
+}
+
+impl LaneSums {
+    /// Adds the first `len` nodes of `s` (padded with zero weights to a multiple of LANES).
+    #[inline(always)]
+    fn add(&mut self, s: &mut NodeScratch, len: usize) {
+        let padded = len.next_multiple_of(LANES).min(NODE_BLOCK);
+        s.w[len..padded].fill(0.0);
+        s.phi[len..padded].fill(0.0);
+        for k in (0..padded).step_by(LANES) {
+            for l in 0..LANES {
+                let f = s.w[k + l] * s.phi[k + l];
+                self.m[l] += f;
+                self.x[l] += s.x[k + l] * f;
+                self.y[l] += s.y[k + l] * f;
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn total(&self) -> (f64, Vec2) {
+        let sum = |v: &[f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
+        (sum(&self.m), Vec2::new(sum(&self.x), sum(&self.y)))
+    }
+}
+
 /// Mass and centroid over the fan triangulation (origin, v_k, v_{k+1}) of a convex polygon.
-/// The density is evaluated a block of nodes at a time ([`gaussian_values`]); the sums run
-/// over the nodes in the rule's order.
-#[inline]
-pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) -> (f64, Vec2) {
+/// The density is evaluated a block of nodes at a time ([`gaussian_values`]) and the sums are
+/// kept in [`LANES`] partial sums, so the loops vectorise.
+#[inline(always)]
+pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>, s: &mut NodeScratch) -> (f64, Vec2) {
     let Mixture { components: comps, rules } = mixture;
     let m = poly.len();
-    let (mut mass, mut first) = (0.0, Vec2::zeros());
-    let ([mut rx, mut ry, mut phi], mut w) = ([[0.0; NODE_BLOCK]; 3], [0.0; NODE_BLOCK]);
+    let mut sums = LaneSums::default();
     for k in 0..m {
         let a = poly[k] - origin;
         let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
@@ -49,18 +97,15 @@ pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) 
         for block in rules.triangle.chunks(NODE_BLOCK) {
             let len = block.len();
             for (j, &(bc, wj)) in block.iter().enumerate() {
-                rx[j] = a.x * bc[1] + b.x * bc[2];
-                ry[j] = a.y * bc[1] + b.y * bc[2];
-                w[j] = area * wj;
+                s.x[j] = a.x * bc[1] + b.x * bc[2];
+                s.y[j] = a.y * bc[1] + b.y * bc[2];
+                s.w[j] = area * wj;
             }
-            gaussian_values(comps, origin, &rx[..len], &ry[..len], &mut phi[..len]);
-            for (((&wj, &pj), &x), &y) in w[..len].iter().zip(&phi[..len]).zip(&rx[..len]).zip(&ry[..len]) {
-                let f = wj * pj;
-                mass += f;
-                first += Vec2::new(x, y) * f;
-            }
+            gaussian_values(comps, origin, &s.x[..len], &s.y[..len], &mut s.phi[..len]);
+            sums.add(s, len);
         }
     }
+    let (mass, first) = sums.total();
     (mass, origin + first / mass)
 }
 
@@ -72,7 +117,8 @@ pub(crate) fn segment_moment(a: Vec2, b: Vec2, len: f64, c: Vec2, r: Vec2) -> Ma
 }
 
 /// `∫_{[a,b]} φ (q − c)(q − r)ᵀ dq` for r = `rj` and r = `ri`, by Gauss–Legendre.
-#[inline]
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn segment_moment_weighted(
     a: Vec2,
     b: Vec2,
@@ -81,21 +127,21 @@ pub(crate) fn segment_moment_weighted(
     rj: Vec2,
     ri: Vec2,
     mixture: Mixture<'_>,
+    s: &mut NodeScratch,
 ) -> (Mat2, Mat2) {
     let Mixture { components: comps, rules } = mixture;
     let (mut sj, mut si) = (Mat2::zeros(), Mat2::zeros());
-    let [mut qx, mut qy, mut phi] = [[0.0; NODE_BLOCK]; 3];
     let ab = b - a;
     for block in rules.edge.chunks(NODE_BLOCK) {
         let n = block.len();
         for (k, &(t, _)) in block.iter().enumerate() {
-            qx[k] = a.x + ab.x * t;
-            qy[k] = a.y + ab.y * t;
+            s.x[k] = a.x + ab.x * t;
+            s.y[k] = a.y + ab.y * t;
         }
-        gaussian_values(comps, Vec2::zeros(), &qx[..n], &qy[..n], &mut phi[..n]);
+        gaussian_values(comps, Vec2::zeros(), &s.x[..n], &s.y[..n], &mut s.phi[..n]);
         for (k, &(_, w)) in block.iter().enumerate() {
-            let q = Vec2::new(qx[k], qy[k]);
-            let f = w * phi[k];
+            let q = Vec2::new(s.x[k], s.y[k]);
+            let f = w * s.phi[k];
             let qc = (q - c) * f;
             sj += qc * (q - rj).transpose();
             si += qc * (q - ri).transpose();

@@ -27,7 +27,7 @@ use crate::density::Density;
 use crate::error::FollowerError;
 use crate::homography::Mat2;
 use crate::ids::{GeneratorId, VertexId};
-use crate::integrals::{Mixture, fan_quadrature, segment_moment, segment_moment_weighted, shoelace};
+use crate::integrals::{Mixture, NodeScratch, fan_quadrature, segment_moment, segment_moment_weighted, shoelace};
 use crate::parallel::min_split;
 use crate::polygon::{circumcenter, clip_segment, clip_to_rect};
 use crate::rect::Rect;
@@ -60,6 +60,7 @@ struct ChunkOut {
     /// far ends of the out-edges.
     ring_cc: Vec<Vec2>,
     ring_to: Vec<VertexId>,
+    nodes: NodeScratch,
 }
 
 /// Clipped Voronoi cells of a point set in a [`Rect`], their masses and centroids, and the
@@ -409,9 +410,17 @@ impl VoronoiCells {
     }
 }
 
-/// The cell pass for the internal vertices (slots) `first .. first + slots.area.len()`.
+/// The cell pass for the internal vertices (slots) `first .. first + slots.area.len()`,
+/// compiled for the best instruction set the CPU has (`pulp`'s run-time dispatch: AVX2 on
+/// x86-64 when present, so the density loops run four nodes per instruction). The code uses
+/// no fused multiply-add, so every path gives the same bits.
 #[inline(never)]
 fn process_chunk(input: &PassInput<'_>, first: usize, out: &mut ChunkOut, slots: SlotOut<'_>) {
+    pulp::Arch::new().dispatch(|| process_chunk_body(input, first, out, slots));
+}
+
+#[inline(always)]
+fn process_chunk_body(input: &PassInput<'_>, first: usize, out: &mut ChunkOut, slots: SlotOut<'_>) {
     let PassInput { tri, circumcenter, rect, n, mixture, with_jacobian } = *input;
     let SlotOut { area: area_out, mass: mass_out, centroid: centroid_out, diag: diag_out, meta: meta_out } = slots;
     let diag = rect.diagonal();
@@ -460,7 +469,7 @@ fn process_chunk(input: &PassInput<'_>, first: usize, out: &mut ChunkOut, slots:
         let (mass, centroid, uniform_cell) = match mixture {
             None => (area, c_uniform, true),
             Some(mixture) => {
-                let (m, c) = fan_quadrature(&out.poly, g, mixture);
+                let (m, c) = fan_quadrature(&out.poly, g, mixture, &mut out.nodes);
                 if m > 1e-300 && m.is_finite() && c.x.is_finite() && c.y.is_finite() {
                     (m, c, false)
                 } else {
@@ -507,7 +516,7 @@ fn process_chunk(input: &PassInput<'_>, first: usize, out: &mut ChunkOut, slots:
                 (s_j, s_i)
             } else {
                 let mixture = mixture.expect("non-uniform cells exist only with quadrature rules");
-                segment_moment_weighted(a, b, 1.0, centroid, pj, g, mixture)
+                segment_moment_weighted(a, b, 1.0, centroid, pj, g, mixture, &mut out.nodes)
             };
             let inv = (len2 / dij2).sqrt() * inv_mass;
             if !inv.is_finite() {
