@@ -21,8 +21,8 @@
 //!    predicate (an illegal edge of a valid triangulation is always flippable, and the flips end
 //!    at a Delaunay triangulation);
 //! 4. rebuilds from scratch with `spade`'s bulk load only on the first call, when the point
-//!    count or the rectangle changes, when more than `MAX_RELOCATED` (256) vertices would need
-//!    relocating, or in a degenerate case of the relocation (a star that cannot be flipped
+//!    count or the rectangle changes, when more than `max(MAX_RELOCATED, n / 32)` (256 up to
+//!    8 192 generators) vertices would need relocating, or in a degenerate case of the relocation (a star that cannot be flipped
 //!    down, a vertex on the hull, or a vertex inserted on another one). Two generators at the
 //!    same point always take this path, kept or fresh: the rebuild reports the ids `spade`
 //!    merged away as [`Update::Merged`], and the caller moves those apart and retries, so a
@@ -50,8 +50,17 @@ use rayon::prelude::*;
 use robust::{Coord, incircle, orient2d};
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation as _};
 
-/// Generators one repair may relocate (remove and re-insert) before it rebuilds instead.
+/// Generators one repair may relocate (remove and re-insert) before it rebuilds instead, at
+/// least; from 8 192 generators on the limit is n / 32 (see [`max_relocated`]).
 pub(crate) const MAX_RELOCATED: usize = 256;
+
+/// The relocation limit for `n` generators: a relocation costs a few flips and a short walk,
+/// a rebuild a bulk load of all n (at N = 10⁶ the first steps of a run relocated a few
+/// thousand generators and, with a fixed limit of 256, fell back to two rebuilds of 1.4 s).
+#[inline]
+pub(crate) fn max_relocated(n: usize) -> usize {
+    MAX_RELOCATED.max(n / 32)
+}
 
 /// Triangles per chunk of the parallel scans.
 const SCAN_CHUNK: usize = 2048;
@@ -144,6 +153,8 @@ pub(crate) struct Triangulation {
     old: Vec<Vec2>,
     /// Generators held back for relocation by the current repair.
     held: Vec<VertexId>,
+    /// Per vertex: whether it is in `held` (cleared at the start of each repair).
+    held_mark: Vec<bool>,
     /// Per removed held vertex: a neighbour it had when it was removed (where the walk of its
     /// re-insertion starts) and the two triangle slots its removal freed.
     removed: Vec<(VertexId, [HalfEdge; 2])>,
@@ -216,13 +227,17 @@ impl Triangulation {
     /// all removed (each flipped down to degree 3 and dissolved) and re-inserted at their
     /// targets ([`Self::relocate`]). Returns
     /// false (triangulation invalid, rebuild needed) only for degenerate cases or when more
-    /// than [`MAX_RELOCATED`] vertices would need relocating.
+    /// than [`max_relocated`] vertices would need relocating.
     fn repair(&mut self, target: &[Vec2]) -> bool {
         let n = target.len();
         self.old.clear();
         self.old.extend_from_slice(&self.pos[..n]);
         self.pos[..n].copy_from_slice(target);
+        for &v in &self.held {
+            self.held_mark[v.index()] = false;
+        }
         self.held.clear();
+        self.held_mark.resize(self.pos.len(), false);
         // The common case, checked by the (parallel) scan: nothing turned over.
         if !self.all_ccw() {
             loop {
@@ -231,7 +246,7 @@ impl Triangulation {
                 if self.held.len() == before {
                     break;
                 }
-                if self.held.len() > MAX_RELOCATED {
+                if self.held.len() > max_relocated(n) {
                     self.valid = false;
                     return false;
                 }
@@ -298,7 +313,8 @@ impl Triangulation {
                 continue;
             }
             for v in [a, b, c] {
-                if v.index() < n && self.pos[v.index()] != self.old[v.index()] && !self.held.contains(&v) {
+                if v.index() < n && self.pos[v.index()] != self.old[v.index()] && !self.held_mark[v.index()] {
+                    self.held_mark[v.index()] = true;
                     self.held.push(v);
                 }
             }
@@ -835,6 +851,21 @@ mod tests {
         assert_eq!((rebuilds, repairs), (1, 30), "only the first update builds from scratch");
         assert!(total_flips > 0, "the moves change the triangulation");
         assert!(relocated > 0, "the large moves relocate vertices");
+    }
+
+    #[test]
+    fn hundreds_of_relocations_in_a_large_mesh_are_repaired_not_rebuilt() {
+        // 40 000 generators (relocation limit 1 250), 400 of which jump across the rectangle.
+        let rect = Rect::new(40.0, 10.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let pts: Vec<Vec2> =
+            (0..40_000).map(|_| Vec2::new(rng.random::<f64>() * 40.0, rng.random::<f64>() * 10.0)).collect();
+        let mut moved = pts.clone();
+        for k in 0..400 {
+            moved[k * 97] = Vec2::new(rng.random::<f64>() * 40.0, rng.random::<f64>() * 10.0);
+        }
+        let stats = repair_matches_a_fresh_one(rect, &pts, &moved);
+        assert!(stats.relocated > MAX_RELOCATED && stats.relocated <= max_relocated(40_000), "{stats:?}");
     }
 
     #[test]
