@@ -5,7 +5,7 @@
 //! load) and of the later ones (repairs). Run it under `/usr/bin/time -v` for the peak memory:
 //!
 //!     cargo build --release -p herd-followers --example coverage_scale
-//!     /usr/bin/time -v target/release/examples/coverage_scale 1000000 5
+//!     /usr/bin/time -v target/release/examples/coverage_scale 1000000 5 [tvd-d1|tvd-c|lloyd|block-jacobi]
 use herd_core::rng::{Stream, seeded_stream};
 use herd_core::{Aabb2, DomainView, Vec2, World, ladder_meshes, ladder_rest_positions};
 use herd_followers::{Coverage, FollowersConfig};
@@ -15,22 +15,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let n: usize = args.first().map_or(Ok(1_000_000), |s| s.parse())?;
     let steps: usize = args.get(1).map_or(Ok(5), |s| s.parse())?;
+    let law = args.get(2).map_or("tvd-d1", String::as_str);
     let s = (n as f64 / 20.0).sqrt();
     let positions = ladder_rest_positions(12, Vec2::new(3.0, -2.0), 0.3, 2.0 * s);
     let velocities = vec![Vec2::zeros(); 12];
     let meshes = ladder_meshes(12);
     let domain =
         DomainView { positions_world: &positions, velocities_world: &velocities, meshes: &meshes, spacing_m: 2.0 * s };
-    let cfg = FollowersConfig { count: n, max_speed_mps: f64::INFINITY, ..FollowersConfig::default() };
+    let cfg = FollowersConfig { count: n, law: law.into(), max_speed_mps: f64::INFINITY, ..FollowersConfig::default() };
     let mut cov = Coverage::new(&cfg, &domain, &mut seeded_stream(0, Stream::FollowerInit))?;
     let open = World::new(Aabb2::new(Vec2::new(-1e7, -1e7), Vec2::new(1e7, 1e7)), Vec::new())?;
     let mut times = Vec::with_capacity(steps);
     for _ in 0..steps {
         let started = Instant::now();
-        let e_c = cov.update(&domain)?.metrics.e_c;
+        let report = *cov.update(&domain)?;
         times.push(started.elapsed().as_secs_f64() * 1e3);
         cov.advance(0.005, &open)?;
-        eprintln!("update {:.1} ms, E_c {e_c:.6e}", times.last().copied().unwrap_or(0.0));
+        let (e_c, law) = (report.metrics.e_c, report.law);
+        eprintln!("update {:.1} ms, E_c {e_c:.6e}, {law:?}", times.last().copied().unwrap_or(0.0));
     }
     let (rebuilds, repairs) = cov.cells().triangulation_counts();
     let mut later = times.get(1..).unwrap_or_default().to_vec();
