@@ -1,7 +1,7 @@
 //! Cell integrals: area and centroid (shoelace), Gaussian-mixture mass and centroid by fan
 //! quadrature, and the ridge moments behind ∂C/∂p (exact for φ ≡ 1, Gauss–Legendre otherwise).
 
-use crate::density::{GaussianComponent, QuadratureRules, gaussian_value};
+use crate::density::{GaussianComponent, LANES, NODE_BLOCK, QuadratureRules, gaussian_values};
 use crate::homography::Mat2;
 use crate::polygon::cross;
 use herd_core::Vec2;
@@ -30,12 +30,63 @@ pub(crate) fn shoelace(poly: &[Vec2], origin: Vec2) -> (f64, Vec2) {
     if a2 > 0.0 { (0.5 * a2, origin + c / (3.0 * a2)) } else { (0.0, origin) }
 }
 
+/// Node buffers of the quadrature loops, kept by the caller (one per chunk of cells) so that
+/// no call initialises them.
+#[derive(Clone, Debug)]
+pub(crate) struct NodeScratch {
+    x: [f64; NODE_BLOCK],
+    y: [f64; NODE_BLOCK],
+    w: [f64; NODE_BLOCK],
+    phi: [f64; NODE_BLOCK],
+}
+
+impl Default for NodeScratch {
+    fn default() -> Self {
+        Self { x: [0.0; NODE_BLOCK], y: [0.0; NODE_BLOCK], w: [0.0; NODE_BLOCK], phi: [0.0; NODE_BLOCK] }
+    }
+}
+
+/// Sums of `w φ`, `w φ x` and `w φ y` over nodes, in [`LANES`] partial sums per quantity
+/// (node k goes to lane k mod [`LANES`]; the lanes are added at the end, (0 + 1) + (2 + 3)).
+#[derive(Clone, Copy, Debug, Default)]
+struct LaneSums {
+    m: [f64; LANES],
+    x: [f64; LANES],
+    y: [f64; LANES],
+}
+
+impl LaneSums {
+    /// Adds the first `len` nodes of `s` (padded with zero weights to a multiple of LANES).
+    #[inline(always)]
+    fn add(&mut self, s: &mut NodeScratch, len: usize) {
+        let padded = len.next_multiple_of(LANES).min(NODE_BLOCK);
+        s.w[len..padded].fill(0.0);
+        s.phi[len..padded].fill(0.0);
+        for k in (0..padded).step_by(LANES) {
+            for l in 0..LANES {
+                let f = s.w[k + l] * s.phi[k + l];
+                self.m[l] += f;
+                self.x[l] += s.x[k + l] * f;
+                self.y[l] += s.y[k + l] * f;
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn total(&self) -> (f64, Vec2) {
+        let sum = |v: &[f64; LANES]| (v[0] + v[1]) + (v[2] + v[3]);
+        (sum(&self.m), Vec2::new(sum(&self.x), sum(&self.y)))
+    }
+}
+
 /// Mass and centroid over the fan triangulation (origin, v_k, v_{k+1}) of a convex polygon.
-#[inline]
-pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) -> (f64, Vec2) {
+/// The density is evaluated a block of nodes at a time ([`gaussian_values`]) and the sums are
+/// kept in [`LANES`] partial sums, so the loops vectorise.
+#[inline(always)]
+pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>, s: &mut NodeScratch) -> (f64, Vec2) {
     let Mixture { components: comps, rules } = mixture;
     let m = poly.len();
-    let (mut mass, mut first) = (0.0, Vec2::zeros());
+    let mut sums = LaneSums::default();
     for k in 0..m {
         let a = poly[k] - origin;
         let b = poly[if k + 1 == m { 0 } else { k + 1 }] - origin;
@@ -43,13 +94,18 @@ pub(crate) fn fan_quadrature(poly: &[Vec2], origin: Vec2, mixture: Mixture<'_>) 
         if area <= 0.0 {
             continue;
         }
-        for &(bc, w) in &rules.triangle {
-            let rel = a * bc[1] + b * bc[2];
-            let f = area * w * gaussian_value(comps, origin + rel);
-            mass += f;
-            first += rel * f;
+        for block in rules.triangle.chunks(NODE_BLOCK) {
+            let len = block.len();
+            for (j, &(bc, wj)) in block.iter().enumerate() {
+                s.x[j] = a.x * bc[1] + b.x * bc[2];
+                s.y[j] = a.y * bc[1] + b.y * bc[2];
+                s.w[j] = area * wj;
+            }
+            gaussian_values(comps, origin, &s.x[..len], &s.y[..len], &mut s.phi[..len]);
+            sums.add(s, len);
         }
     }
+    let (mass, first) = sums.total();
     (mass, origin + first / mass)
 }
 
@@ -61,7 +117,8 @@ pub(crate) fn segment_moment(a: Vec2, b: Vec2, len: f64, c: Vec2, r: Vec2) -> Ma
 }
 
 /// `∫_{[a,b]} φ (q − c)(q − r)ᵀ dq` for r = `rj` and r = `ri`, by Gauss–Legendre.
-#[inline]
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(crate) fn segment_moment_weighted(
     a: Vec2,
     b: Vec2,
@@ -70,15 +127,25 @@ pub(crate) fn segment_moment_weighted(
     rj: Vec2,
     ri: Vec2,
     mixture: Mixture<'_>,
+    s: &mut NodeScratch,
 ) -> (Mat2, Mat2) {
     let Mixture { components: comps, rules } = mixture;
     let (mut sj, mut si) = (Mat2::zeros(), Mat2::zeros());
-    for &(t, w) in &rules.edge {
-        let q = a + (b - a) * t;
-        let f = w * gaussian_value(comps, q);
-        let qc = (q - c) * f;
-        sj += qc * (q - rj).transpose();
-        si += qc * (q - ri).transpose();
+    let ab = b - a;
+    for block in rules.edge.chunks(NODE_BLOCK) {
+        let n = block.len();
+        for (k, &(t, _)) in block.iter().enumerate() {
+            s.x[k] = a.x + ab.x * t;
+            s.y[k] = a.y + ab.y * t;
+        }
+        gaussian_values(comps, Vec2::zeros(), &s.x[..n], &s.y[..n], &mut s.phi[..n]);
+        for (k, &(_, w)) in block.iter().enumerate() {
+            let q = Vec2::new(s.x[k], s.y[k]);
+            let f = w * s.phi[k];
+            let qc = (q - c) * f;
+            sj += qc * (q - rj).transpose();
+            si += qc * (q - ri).transpose();
+        }
     }
     (sj * len, si * len)
 }
