@@ -33,6 +33,8 @@ pub struct KnownWorld {
     count: usize,
     /// Walls of the bounds, known from the start.
     walls: usize,
+    /// When each obstacle became known, seconds (`None`: not yet; walls: `Some(0)`).
+    discovered_s: Vec<Option<f64>>,
     range_m: f64,
     world: World,
 }
@@ -45,16 +47,18 @@ impl KnownWorld {
         let n = truth.obstacles().len();
         let mut known = vec![false; n];
         known[n - truth.wall_count()..].iter_mut().for_each(|k| *k = true);
-        let mut known = Self { known, count: 0, walls: truth.wall_count(), range_m, world: empty };
+        let discovered_s = known.iter().map(|k| k.then_some(0.0)).collect();
+        let mut known = Self { known, count: 0, walls: truth.wall_count(), discovered_s, range_m, world: empty };
         known.refresh(truth);
-        known.sense(truth, leaders, &mut Vec::new());
+        known.sense(truth, leaders, &mut Vec::new(), 0.0);
         known
     }
 
     /// Marks every obstacle of `truth` closer than the range to a leader as known, appends
     /// the newly known ones (indices in `truth`) to `found`, and returns how many there were.
     /// Cheap once everything is known.
-    pub fn sense(&mut self, truth: &World, leaders: &[Vec2], found: &mut Vec<usize>) -> usize {
+    /// `t_s` is when (the discovery time of [`KnownWorld::discovered_s`]).
+    pub fn sense(&mut self, truth: &World, leaders: &[Vec2], found: &mut Vec<usize>, t_s: f64) -> usize {
         if self.count + self.walls == self.known.len() {
             return 0;
         }
@@ -69,6 +73,9 @@ impl KnownWorld {
             });
         }
         let new = found.len() - before;
+        for &i in &found[before..] {
+            self.discovered_s[i] = Some(t_s);
+        }
         if new > 0 {
             self.count += new;
             self.refresh(truth);
@@ -85,6 +92,12 @@ impl KnownWorld {
     /// The known world: the bounds and the known obstacles (in the world's order).
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// When each listed obstacle (`world.obstacles[i]`, walls not included) became known,
+    /// seconds; `None` if it never did.
+    pub fn discovered_s(&self) -> &[Option<f64>] {
+        &self.discovered_s[..self.discovered_s.len() - self.walls]
     }
 
     /// How many obstacles are known.
@@ -278,12 +291,13 @@ mod tests {
         let mut known = KnownWorld::sensed_from(&truth, 1.0, &[Vec2::new(0.0, 0.0)]);
         assert_eq!((known.count(), known.world().obstacles().len()), (0, 0));
         let mut found = Vec::new();
-        assert_eq!(known.sense(&truth, &[Vec2::new(1.6, 0.0)], &mut found), 1);
+        assert_eq!(known.sense(&truth, &[Vec2::new(1.6, 0.0)], &mut found, 2.5), 1);
         assert_eq!(found, vec![0]);
         assert!(known.is_known(0) && !known.is_known(1));
         assert_eq!(known.world().obstacles().len(), 1);
-        // Sensed again: nothing new.
-        assert_eq!(known.sense(&truth, &[Vec2::new(1.6, 0.0)], &mut found), 0);
+        // Sensed again: nothing new, and the discovery time stays the first.
+        assert_eq!(known.sense(&truth, &[Vec2::new(1.6, 0.0)], &mut found, 3.0), 0);
+        assert_eq!(known.discovered_s(), &[Some(2.5), None]);
     }
 
     #[test]

@@ -192,6 +192,10 @@ pub struct OutputConfig {
     /// resolved scenario only when not the default, for the same reason as `followers`.
     #[serde(skip_serializing_if = "is_csv")]
     pub format: crate::sink::table::TableFormat,
+    /// Times of the snapshot panels, seconds: 1 to 8, increasing, ≥ 0 (default: ¼, ½, ¾ of
+    /// the run and its end; a time after the run's end is drawn at the end).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub snapshot_times_s: Option<Vec<f64>>,
 }
 
 impl Default for OutputConfig {
@@ -203,6 +207,7 @@ impl Default for OutputConfig {
             replay: true,
             followers: true,
             format: crate::sink::table::TableFormat::Csv,
+            snapshot_times_s: None,
         }
     }
 }
@@ -219,6 +224,27 @@ impl OutputConfig {
     /// Key paths relative to `[output]`.
     pub fn validate(&self) -> Result<(), InvalidKey> {
         require_positive("every_s", self.every_s)?;
+        if let Some(times) = &self.snapshot_times_s {
+            let most = herd_render::MAX_SNAPSHOTS;
+            if times.is_empty() || times.len() > most {
+                return Err(InvalidKey::new(
+                    "snapshot_times_s",
+                    format!("needs 1 to {most} times, got {}", times.len()),
+                ));
+            }
+            for (i, &t) in times.iter().enumerate() {
+                let key = format!("snapshot_times_s[{i}]");
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(InvalidKey::new(key, format!("must be a finite time ≥ 0 s, got {}", Short(t))));
+                }
+                if i > 0 && t <= times[i - 1] {
+                    return Err(InvalidKey::new(
+                        key,
+                        format!("times must increase: {} s after {} s", Short(t), Short(times[i - 1])),
+                    ));
+                }
+            }
+        }
         if self.dir.as_os_str().is_empty() {
             return Err(InvalidKey::new("dir", "must not be empty"));
         }

@@ -600,7 +600,7 @@ impl Simulation {
         let online = self.online.as_mut().expect("called when planning online");
         let mut found = std::mem::take(&mut online.found);
         found.clear();
-        let new = online.known.sense(self.world.world(), self.network.positions(), &mut found);
+        let new = online.known.sense(self.world.world(), self.network.positions(), &mut found, t_s);
         let mut end = None;
         if new > 0 {
             let from_m = self.clock.sample(&self.planned.trajectory, t_s).s_m;
@@ -842,7 +842,8 @@ impl Simulation {
             Some(c) => c.evaluate(&self.network).is_ok().then_some(&*c),
             None => None,
         };
-        let end = RunEnd { summary: &summary, outcome: &outcome, final_followers, plans: &self.plans };
+        let discovered_s = self.online.as_ref().map(|o| o.known.discovered_s());
+        let end = RunEnd { summary: &summary, outcome: &outcome, final_followers, plans: &self.plans, discovered_s };
         let mut files = Vec::new();
         for sink in &mut self.sinks {
             let written =
@@ -872,6 +873,7 @@ impl Simulation {
             seed: cfg.sim.seed,
             replans: self.plans.len() as u64 - 1,
             obstacles_discovered: self.online.as_ref().map(|o| o.known.count() as u64),
+            obstacles_discovered_s: self.online.as_ref().map(|o| o.known.discovered_s().to_vec()),
             metrics: self.tally.summary(self.coverage.is_some()),
         }
     }

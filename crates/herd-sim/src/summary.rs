@@ -92,6 +92,11 @@ pub struct RunSummary {
     /// `planner.knowledge = "full"`, which knows every obstacle from the start).
     #[serde(default)]
     pub obstacles_discovered: Option<u64>,
+    /// With `planner.knowledge = "sensed"`: when each `world.obstacles[i]` was first sensed,
+    /// seconds (null: never). Absent with full knowledge. The figures fade obstacles not yet
+    /// sensed at their time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles_discovered_s: Option<Vec<Option<f64>>>,
     /// Aggregate metrics.
     pub metrics: SummaryMetrics,
 }

@@ -4,7 +4,11 @@
 use super::{Frame, RunEnd, RunStart, Sink, SinkError};
 use crate::output::write_atomic;
 use crate::plan::scene;
-use herd_render::{FigureSelection, MetricsSample, ReplayOptions, RunRecording, VirtualSnapshot, render_run_files};
+use herd_core::Vec2;
+use herd_render::{
+    FigureSelection, MetricsSample, ObstacleTrack, PathVersion, ReplayOptions, RunRecording, VirtualSnapshot,
+    render_run_files,
+};
 use std::path::{Path, PathBuf};
 
 /// Frames reserved up front at most (the recording grows beyond this as needed).
@@ -18,12 +22,16 @@ pub struct FigureSink {
     figures: bool,
     replay: bool,
     recording: Option<RunRecording>,
+    /// Moving obstacles: index and reference point at t = 0 (where the scene draws them).
+    moving: Vec<(usize, Vec2)>,
+    /// `output.snapshot_times_s`.
+    snapshot_times_s: Option<Vec<f64>>,
 }
 
 impl FigureSink {
     /// A sink writing into `dir`.
     pub fn new(dir: &Path, figures: bool, replay: bool) -> Self {
-        Self { dir: dir.to_owned(), figures, replay, recording: None }
+        Self { dir: dir.to_owned(), figures, replay, recording: None, moving: Vec::new(), snapshot_times_s: None }
     }
 }
 
@@ -35,14 +43,24 @@ impl Sink for FigureSink {
     fn begin(&mut self, start: &RunStart<'_>) -> Result<(), SinkError> {
         let meshes = start.meshes.len() as f64;
         let frames = (start.max_steps / start.record_every_steps + 1).min(MAX_RESERVED_FRAMES);
-        self.recording = Some(RunRecording::new(
+        let mut recording = RunRecording::new(
             start.scenario.config.name.clone(),
             scene(start.scenario, start.trajectory.path()),
             start.leader_count,
             start.follower_count,
             (meshes * start.spacing_m, start.spacing_m),
             frames as usize,
-        ));
+        );
+        recording.strain_bound = Some(herd_leaders::LEMMA_STRAIN_BOUND);
+        let obstacles = start.scenario.world.obstacles();
+        self.moving = super::moving_obstacles(start.scenario)
+            .into_iter()
+            .map(|i| (i, obstacles[i].shape().reference_point()))
+            .collect();
+        recording.obstacle_tracks =
+            self.moving.iter().map(|&(obstacle, _)| ObstacleTrack { obstacle, offsets: Vec::new() }).collect();
+        self.snapshot_times_s = start.scenario.config.output.snapshot_times_s.clone();
+        self.recording = Some(recording);
         Ok(())
     }
 
@@ -50,6 +68,10 @@ impl Sink for FigureSink {
         let Some(recording) = self.recording.as_mut() else { return Ok(()) };
         let followers = frame.followers.map_or(&[][..], |f| f.positions);
         recording.push_frame(frame.t_s, frame.leader_positions, followers, Some(frame.reference.position));
+        let obstacles = frame.world.obstacles();
+        for (track, &(i, at_start)) in recording.obstacle_tracks.iter_mut().zip(&self.moving) {
+            track.offsets.push((frame.t_s, obstacles[i].shape().reference_point() - at_start));
+        }
         let m = frame.metrics;
         recording.push_metrics(MetricsSample {
             t_s: m.t_s,
@@ -70,6 +92,23 @@ impl Sink for FigureSink {
                 .into_iter()
                 .map(|(_, p)| p)
                 .collect();
+        }
+        recording.scene.path_versions = end
+            .plans
+            .iter()
+            .map(|p| PathVersion {
+                version: p.version,
+                planned_at_s: p.t_s,
+                path: p.trajectory.path().sample(crate::plan::PATH_CSV_SPACING_M).into_iter().map(|(_, q)| q).collect(),
+            })
+            .filter(|_| end.plans.len() > 1)
+            .collect();
+        recording.scene.obstacle_discovered_s = end.discovered_s.map(<[_]>::to_vec).unwrap_or_default();
+        // Snapshot times after the run's end (it may end early, at the goal) are drawn at the end.
+        if let (Some(times), Some(last)) = (&self.snapshot_times_s, recording.frames.last()) {
+            let mut clamped: Vec<f64> = times.iter().map(|t| t.min(last.t_s)).collect();
+            clamped.dedup();
+            recording.snapshot_times_s = Some(clamped);
         }
         if let Some(c) = end.final_followers {
             recording.final_virtual = Some(VirtualSnapshot {

@@ -163,6 +163,9 @@ pub struct RunEnd<'a> {
     /// Every version of the reference, the initial plan first (one unless the run replanned
     /// online, `planner.knowledge = "sensed"`).
     pub plans: &'a [PlanVersion],
+    /// With `planner.knowledge = "sensed"`, when each listed obstacle was first sensed
+    /// (seconds; `None`: never); `None` with full knowledge.
+    pub discovered_s: Option<&'a [Option<f64>]>,
 }
 
 /// Receives every recorded frame of a run and its end.
@@ -184,6 +187,12 @@ pub trait Sink: Send {
     }
 }
 
+/// The indices of the obstacles that move (`velocity_mps` or `track`), in scenario order.
+pub(crate) fn moving_obstacles(scenario: &LoadedScenario) -> Vec<usize> {
+    let obstacles = scenario.config.world.obstacles.iter().enumerate();
+    obstacles.filter(|(_, o)| o.velocity_mps.is_some() || o.track.is_some()).map(|(i, _)| i).collect()
+}
+
 /// The standard outputs of a run folder, in the order they are committed: `leaders.csv`,
 /// `followers.csv` (full runs with `output.followers`), `metrics.csv`, `path.csv`,
 /// `scenario.toml`, then the figures and replay (`output.figures`, `output.replay`).
@@ -196,15 +205,7 @@ pub fn standard_sinks(scenario: &LoadedScenario, mode: RunMode, out_dir: &Path) 
     }
     sinks.push(Box::new(csv::MetricsCsv::in_format(out_dir, format)));
     sinks.push(Box::new(csv::ReferenceCsv::in_format(out_dir, format)));
-    let moving: Vec<usize> = scenario
-        .config
-        .world
-        .obstacles
-        .iter()
-        .enumerate()
-        .filter(|(_, o)| o.velocity_mps.is_some() || o.track.is_some())
-        .map(|(i, _)| i)
-        .collect();
+    let moving = moving_obstacles(scenario);
     if !moving.is_empty() {
         sinks.push(Box::new(csv::ObstaclesCsv::in_format(out_dir, moving, format)));
     }

@@ -298,16 +298,13 @@ pub fn read_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>), SinkEr
     use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .and_then(|b| b.build())
-        .map_err(|e| format!("{}: reading Parquet: {e}", path.display()))?;
-    let mut names = Vec::new();
+    let bad = |e: &dyn std::fmt::Display| format!("{}: reading Parquet: {e}", path.display());
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(&e))?;
+    let names: Vec<String> = builder.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let reader = builder.build().map_err(|e| bad(&e))?;
     let mut rows: Vec<Vec<String>> = Vec::new();
     for batch in reader {
-        let batch = batch.map_err(|e| format!("{}: reading Parquet: {e}", path.display()))?;
-        if names.is_empty() {
-            names = batch.schema().fields().iter().map(|f| f.name().clone()).collect();
-        }
+        let batch = batch.map_err(|e| bad(&e))?;
         let start = rows.len();
         rows.extend((0..batch.num_rows()).map(|_| Vec::with_capacity(names.len())));
         for column in batch.columns() {
