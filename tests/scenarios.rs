@@ -238,3 +238,15 @@ fn the_maze_of_non_convex_walls_is_solved_by_a_star_rrt_star_and_prm() {
         }
     }
 }
+
+/// The scale scenarios of `scenarios/bench/` (100 000 and 1 000 000 followers, issue 16) are
+/// not run by the tests, but they load, plan and build their first state (`herd check`).
+#[test]
+fn the_scale_benchmark_scenarios_load() {
+    for name in ["crowd-100k", "million"] {
+        let path = root().join("scenarios/bench").join(format!("{name}.toml"));
+        let out = herd(&["check", path.to_str().unwrap()]);
+        let resolved = String::from_utf8_lossy(&out.stdout);
+        assert!(resolved.contains("format = \"parquet\""), "{name}: {resolved}");
+    }
+}

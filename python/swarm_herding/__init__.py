@@ -76,11 +76,13 @@ def load_run(out_dir: Union[str, "os.PathLike[str]"]) -> Dict[str, Any]:
     """The tables of a run folder written by ``herd run`` or ``run()``.
 
     Returns a dict from table name (``leaders``, ``followers``, ``metrics``, ``reference``,
-    ``path``, ``paths``, ``replans``, ``obstacles``: the CSV files present, without ``.csv``)
-    to the table: a pandas DataFrame when pandas can be imported, else a dict of column name to NumPy
-    array (int64 for whole-number columns, float64 for numbers, str otherwise). Column
-    names are the files' (README, "Output columns"). Raises FileNotFoundError when the
-    folder holds no summary.json (no complete run).
+    ``path``, ``paths``, ``replans``, ``obstacles``: the files present, without ``.csv`` or
+    ``.parquet``) to the table: a pandas DataFrame when pandas can be imported, else a dict of
+    column name to NumPy array (int64 for whole-number columns, float64 for numbers, str
+    otherwise). Column names are the files' (README, "Output columns"). Tables written as
+    Parquet (``output.format = "parquet"``) are read with ``pandas.read_parquet`` (which needs
+    pyarrow); without pandas they raise ImportError. Raises FileNotFoundError when the folder
+    holds no summary.json (no complete run).
     """
     folder = os.fspath(out_dir)
     if not os.path.isfile(os.path.join(folder, "summary.json")):
@@ -95,4 +97,9 @@ def load_run(out_dir: Union[str, "os.PathLike[str]"]) -> Dict[str, Any]:
         path = os.path.join(folder, name + ".csv")
         if os.path.isfile(path):
             tables[name] = pd.read_csv(path) if pd is not None else _read_csv(path)
+        parquet = os.path.join(folder, name + ".parquet")
+        if os.path.isfile(parquet):
+            if pd is None:
+                raise ImportError(f"{parquet}: reading Parquet tables needs pandas and pyarrow")
+            tables[name] = pd.read_parquet(parquet)
     return tables

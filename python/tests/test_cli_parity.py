@@ -125,3 +125,26 @@ def test_scenario_errors_have_the_clis_text(herd: Path, bad: str, monkeypatch: p
         else:
             pytest.fail(f"{rel}: the CLI refuses it but the bindings did not")
     assert checked >= 5
+
+
+def test_load_run_reads_parquet_tables_like_csv(herd: Path, tmp_path: Path) -> None:
+    """`output.format = "parquet"`: the same tables, columns and rows as CSV (values at full
+    precision where the CSV rounds to 6 or 9 decimals)."""
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    text = (SCENARIOS / "traffic.toml").read_text()
+    runs: dict[str, dict[str, object]] = {}
+    for fmt in ("csv", "parquet"):
+        scenario = tmp_path / f"traffic-{fmt}.toml"
+        scenario.write_text(text + f'\n[output]\nformat = "{fmt}"\nfigures = false\nreplay = false\n')
+        out = tmp_path / fmt
+        subprocess.run([str(herd), "run", str(scenario), "-o", str(out)], check=True, capture_output=True, cwd=REPO)
+        runs[fmt] = sh.load_run(out)
+    assert set(runs["csv"]) == set(runs["parquet"]) >= {"leaders", "followers", "metrics", "obstacles", "paths"}
+    for name, table_obj in runs["csv"].items():
+        table, pq = pd.DataFrame(table_obj), pd.DataFrame(runs["parquet"][name])
+        assert list(table.columns) == list(pq.columns), name
+        assert len(table) == len(pq), name
+        for col in table.columns:
+            if np.issubdtype(table[col].dtype, np.number):
+                assert np.allclose(table[col].to_numpy(float), pq[col].to_numpy(float), rtol=0, atol=1e-6, equal_nan=True), (name, col)
