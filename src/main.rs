@@ -91,6 +91,22 @@ enum Command {
         #[arg(long)]
         t_max_s: Option<f64>,
     },
+    /// Redraw a finished run's figures and replay.html from its folder's files (no simulation;
+    /// byte for byte what the run wrote, virtual.svg excepted), and optionally write an
+    /// animated GIF of the run.
+    Render {
+        /// A run folder written by `herd run` (scenario.toml, summary.json and the tables).
+        run_dir: PathBuf,
+        /// Also write an animated GIF of the run here.
+        #[arg(long, value_name = "FILE")]
+        gif: Option<PathBuf>,
+        /// GIF pictures per second of simulated time (0.1 to 50).
+        #[arg(long, default_value_t = 10.0)]
+        fps: f64,
+        /// GIF width in pixels (160 to 2400).
+        #[arg(long, value_name = "PX", default_value_t = 800)]
+        width: u32,
+    },
     /// Run a batch file: a parameter sweep times a list of seeds, plus explicit cases, in
     /// parallel, each run into OUT/runs/<id>/; then batch.csv, batch.json and sweep.svg.
     /// Re-running skips finished runs (resume); see docs/cluster.md.
@@ -331,6 +347,17 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Bench { scenario, repeat, t_max_s } => bench(scenario, repeat, t_max_s),
         Command::Batch(args) => batch(args),
+        Command::Render { run_dir, gif, fps, width } => {
+            let request = gif.map(|path| herd_sim::render::GifRequest { path, fps, width_px: width });
+            let report = herd_sim::render::render_run_dir(&run_dir, request.as_ref())?;
+            for note in &report.notes {
+                outln!("note: {note}");
+            }
+            for f in &report.files {
+                outln!("wrote {}", f.display());
+            }
+            Ok(())
+        }
     }
 }
 

@@ -47,6 +47,28 @@ pub fn push_fixed(line: &mut String, x: f64, decimals: usize) {
     }
 }
 
+/// The value a reader gets back from [`push_fixed`]`(x, decimals)`: `fixed(x, decimals)`
+/// parsed, bit for bit (±0 as +0; non-finite values unchanged), without formatting in the
+/// common case. The figures record what the CSV tables hold, so that `herd render` redraws
+/// a run from its tables byte for byte.
+pub fn quantize(x: f64, decimals: usize) -> f64 {
+    if !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(decimals as i32);
+    let scaled = x * scale;
+    let k = scaled.round();
+    // k / scale is the nearest double to the decimal k·10^-d (both exact below 2^53, the
+    // division correctly rounded). The product's rounding can only pick the wrong k near a
+    // tie or for large values: there, format and parse.
+    if k.abs() < 1.0e9 && ((scaled - k).abs() - 0.5).abs() > 1e-6 {
+        let q = k / scale;
+        return if q == 0.0 { 0.0 } else { q };
+    }
+    let q: f64 = fixed(x, decimals).parse().unwrap_or(x);
+    if q == 0.0 { 0.0 } else { q }
+}
+
 /// Appends `,id,a,b,…`, each value with [`STATE_DECIMALS`].
 pub fn push_row(line: &mut String, id: usize, values: &[f64]) {
     line.push(',');
@@ -65,6 +87,38 @@ pub fn shortest(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantize_is_what_the_text_reads_back_as() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for i in 0..200_000 {
+            let r = next();
+            let x = match i % 4 {
+                0 => (r as f64 / u64::MAX as f64 - 0.5) * 200.0,
+                1 => f64::from_bits(r) % 1e3,
+                // Ties and near-ties of the 6th and 9th decimal.
+                2 => ((r % 2_000_000) as f64 + 0.5) * 1e-6 - 1.0,
+                _ => ((r % 2_000_000_000) as f64 + 0.5) * 1e-9 * (r % 7) as f64,
+            };
+            if !x.is_finite() {
+                continue;
+            }
+            for d in [STATE_DECIMALS, TIME_DECIMALS] {
+                let want: f64 = fixed(x, d).parse().unwrap();
+                let want = if want == 0.0 { 0.0 } else { want };
+                assert_eq!(quantize(x, d).to_bits(), want.to_bits(), "{x:e} at {d} decimals");
+            }
+        }
+        assert!(quantize(f64::NAN, 6).is_nan());
+        assert_eq!(quantize(f64::INFINITY, 9), f64::INFINITY);
+        assert_eq!(quantize(123456.7891234567, 9), "123456.789123457".parse::<f64>().unwrap());
+    }
 
     #[test]
     fn fixed_formatting_is_exact_and_trimmed() {

@@ -50,6 +50,7 @@ pub mod outcome;
 pub mod output;
 pub mod plan;
 pub mod registry;
+pub mod render;
 pub mod run;
 pub mod scenario;
 pub mod simulation;
@@ -95,6 +96,9 @@ pub enum SimError {
     /// A figure could not be drawn.
     #[error("rendering: {0}")]
     Render(#[from] herd_render::RenderError),
+    /// `herd render`: the run folder is not complete or its files do not fit together.
+    #[error("run folder {0}")]
+    RunFolder(String),
     /// The leader layer failed outside of a divergence (which ends a run, not an error).
     #[error("leaders: {0}")]
     Leaders(#[from] herd_leaders::LeaderError),

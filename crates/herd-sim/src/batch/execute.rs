@@ -49,7 +49,7 @@ impl FailureKind {
             SimError::Leaders(_) => Self::Leaders,
             SimError::Followers(_) => Self::Followers,
             SimError::Invalid(_) | SimError::Budget(_) => Self::Invalid,
-            SimError::Ended { .. } | SimError::NotEnded { .. } => Self::Internal,
+            SimError::Ended { .. } | SimError::NotEnded { .. } | SimError::RunFolder(_) => Self::Internal,
         }
     }
 

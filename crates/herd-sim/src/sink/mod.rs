@@ -13,7 +13,7 @@
 //! `examples/custom_sink.rs`.
 
 pub mod csv;
-mod figures;
+pub(crate) mod figures;
 mod run_files;
 pub mod table;
 
