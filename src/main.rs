@@ -252,12 +252,13 @@ fn print_summary(report: &RunReport, dir: &Path) {
     outln!("  {:<28} {:>12}", "tracking error final [m]", format!("{:.4}", m.tracking_error_final_m));
     outln!("  {:<28} {:>12}", "coverage error initial", opt(m.coverage_error_initial));
     outln!("  {:<28} {:>12}", "coverage error final", opt(m.coverage_error_final));
-    outln!("  {:<28} {:>12}", "max strain (bound 0.1716)", format!("{:.4}", m.max_strain));
+    outln!("  {:<28} {:>12}", "max strain (e* = 0.1716)", format!("{:.4}", m.max_strain));
     outln!("  {:<28} {:>12}", "min leader clearance [m]", opt(m.min_leader_clearance_m));
     outln!("  {:<28} {:>12}", "max followers outside", m.max_followers_outside);
     outln!("  {:<28} {:>12}", "max reference lag [m]", format!("{:.4}", m.reference_lag_max_m));
     outln!("  {:<28} {:>12}", "min follower clearance [m]", opt(m.min_follower_clearance_m));
     outln!("  {:<28} {:>12}", "max penetration [m]", format!("{:.4}", m.max_penetration_m));
+    outln!("  (e* = 3 − 2√2, the Lemma's strain bound: while every spring's |strain| < e*, every mesh stays convex)");
     if m.strain_bound_exceeded {
         outln!(
             "warning: the largest strain {:.4} exceeded the Lemma's bound e* = 0.1716: mesh convexity was not \

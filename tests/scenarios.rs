@@ -44,6 +44,42 @@ fn assert_safe_passage(s: &serde_json::Value) {
     assert_eq!(s["metrics"]["max_followers_outside"], 0, "{s}");
 }
 
+/// Decodes a PNG to (width, height, RGBA bytes).
+fn rgba(path: &Path) -> (u32, u32, Vec<u8>) {
+    let mut decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::ALPHA);
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    let rgba = match info.color_type {
+        png::ColorType::Rgba => buf,
+        png::ColorType::Rgb => buf.chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect(),
+        other => panic!("{}: unexpected colour type {other:?}", path.display()),
+    };
+    (info.width, info.height, rgba)
+}
+
+/// Golden-image check: the figure `file` of run folder `dir` looks like
+/// `tests/golden/images/<scenario>-<file>` — same size, at most 0.5 % of the pixels off by
+/// more than 48 in some channel (fonts and anti-aliasing may differ a little between
+/// machines; a figure drawn wrong does not pass). `HERD_UPDATE_GOLDEN=1` rewrites the image.
+fn assert_like_golden_image(scenario: &str, dir: &Path, file: &str) {
+    let golden = root().join("tests/golden/images").join(format!("{scenario}-{file}"));
+    let got = dir.join(file);
+    if std::env::var_os("HERD_UPDATE_GOLDEN").is_some() {
+        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+        std::fs::copy(&got, &golden).unwrap();
+        return;
+    }
+    let (w, h, a) = rgba(&got);
+    let (gw, gh, b) = rgba(&golden);
+    assert_eq!((w, h), (gw, gh), "{scenario}/{file}: size differs from {}", golden.display());
+    let off = a.chunks(4).zip(b.chunks(4)).filter(|(p, q)| p.iter().zip(*q).any(|(x, y)| x.abs_diff(*y) > 48)).count();
+    let share = off as f64 / (w as f64 * h as f64);
+    assert!(share <= 0.005, "{scenario}/{file}: {:.2} % of the pixels differ from {}", 100.0 * share, golden.display());
+}
+
 fn csv(path: &Path) -> (String, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -55,6 +91,9 @@ fn csv(path: &Path) -> (String, Vec<Vec<String>>) {
 fn paper_reaches_the_goal_within_the_lemma_bound_and_writes_every_output() {
     let (dir, s) = run("paper", &[]);
     assert_safe_passage(&s);
+    for file in ["snapshots.png", "errors.png", "strain.png"] {
+        assert_like_golden_image("paper", dir.path(), file);
+    }
     let (e0, e1) = (metric(&s, "coverage_error_initial"), metric(&s, "coverage_error_final"));
     assert!(e1 < 0.01 * e0, "E_c {e0} → {e1}: followers did not converge");
     for f in ["snapshots.svg", "snapshots.png", "errors.svg", "errors.png", "virtual.svg", "replay.html", "path.csv"] {
@@ -128,6 +167,9 @@ fn crowd_of_two_thousand_followers_is_herded_to_the_goal() {
     assert!(e1 < 0.02 * e0, "E_c {e0} → {e1}");
     let (_, followers) = csv(&dir.path().join("followers.csv"));
     assert_eq!(followers.len() % 2000, 0);
+    for file in ["snapshots.png", "errors.png", "strain.png"] {
+        assert_like_golden_image("crowd", dir.path(), file);
+    }
 }
 
 #[test]
