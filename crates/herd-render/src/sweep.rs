@@ -39,6 +39,16 @@ pub struct SweepPoint {
     pub values: Vec<Option<f64>>,
 }
 
+/// One run of a `[[cases]]` entry in a batch that also sweeps keys: it has no place on the
+/// swept axes, so each case is drawn as a dashed horizontal line at its mean over seeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepCase {
+    /// `case 1`, `case 2`, … (runs with the same label are averaged).
+    pub label: String,
+    /// One value per metric.
+    pub values: Vec<Option<f64>>,
+}
+
 /// One line of a panel: the other keys' levels, and `(level, mean, min, max)` per point.
 type Series = (Vec<usize>, Vec<(usize, f64, f64, f64)>);
 
@@ -53,6 +63,9 @@ pub struct SweepPlot {
     pub metrics: Vec<String>,
     /// The runs.
     pub points: Vec<SweepPoint>,
+    /// The `[[cases]]` runs when keys are swept too (empty otherwise: without swept keys the
+    /// cases are the categories of a `variant` axis).
+    pub cases: Vec<SweepCase>,
 }
 
 impl SweepPlot {
@@ -85,6 +98,30 @@ impl SweepPlot {
             }
         }
         Ok(())
+    }
+
+    /// Per case label (in first-seen order), the mean of metric `m` over its runs (finite
+    /// values only; `None` without any).
+    fn case_means(&self, m: usize) -> Vec<(String, Option<f64>)> {
+        let mut out: Vec<(String, Vec<f64>)> = Vec::new();
+        for c in &self.cases {
+            let at = match out.iter().position(|(l, _)| *l == c.label) {
+                Some(i) => i,
+                None => {
+                    out.push((c.label.clone(), Vec::new()));
+                    out.len() - 1
+                }
+            };
+            if let Some(v) = c.values.get(m).copied().flatten().filter(|v| v.is_finite()) {
+                out[at].1.push(v);
+            }
+        }
+        out.into_iter()
+            .map(|(l, vs)| {
+                let mean = (!vs.is_empty()).then(|| vs.iter().sum::<f64>() / vs.len() as f64);
+                (l, mean)
+            })
+            .collect()
     }
 
     /// The series of panel (metric `m`, key `k`): for each combination of the other keys'
@@ -140,7 +177,8 @@ impl SweepPlot {
     pub fn varying_metrics(&self) -> (Vec<usize>, Vec<(usize, f64)>) {
         let (mut varying, mut constant) = (Vec::new(), Vec::new());
         for m in 0..self.metrics.len() {
-            let mut vals = self.points.iter().filter_map(|p| p.values[m].filter(|v| v.is_finite()));
+            let cases = self.cases.iter().filter_map(|c| c.values.get(m).copied().flatten());
+            let mut vals = self.points.iter().filter_map(|p| p.values[m]).chain(cases).filter(|v| v.is_finite());
             let Some(first) = vals.next() else { continue };
             let tol = 1e-12 * first.abs().max(1e-300);
             if vals.any(|v| (v - first).abs() > tol) {
@@ -177,6 +215,11 @@ impl<'a> SweepFigure<'a> {
             vec![(Swatch::Line(line_colour(0), 2, false), "mean over seeds".to_owned())]
         };
         legend.push((Swatch::Line(BLACK, 1, false), "bars: min to max over seeds".to_owned()));
+        let first = lines.len().max(1);
+        for (c, (label, _)) in varying.first().map(|&m| plot.case_means(m)).unwrap_or_default().into_iter().enumerate()
+        {
+            legend.push((Swatch::Line(line_colour(first + c), 2, true), format!("{label} (mean over seeds)")));
+        }
         Self { plot, varying, constant, cols, legend }
     }
 
@@ -209,6 +252,11 @@ impl<'a> SweepFigure<'a> {
                 y_lo = y_lo.min(lo);
                 y_hi = y_hi.max(hi);
             }
+        }
+        let cases = plot.case_means(m);
+        for y in cases.iter().filter_map(|(_, y)| *y) {
+            y_lo = y_lo.min(y);
+            y_hi = y_hi.max(y);
         }
         let (y0, y1) = padded(y_lo, y_hi);
         let area = area.titled(&plot.metrics[m], (FONT, 17)).map_err(RenderError::draw)?;
@@ -263,6 +311,18 @@ impl<'a> SweepFigure<'a> {
             chart
                 .draw_series(line.into_iter().map(|p| Circle::new(p, 4, colour.filled())))
                 .map_err(RenderError::draw)?;
+        }
+        // The cases: dashed horizontal lines (colours after the series').
+        let first = series.len().max(1);
+        for (c, (_, y)) in cases.iter().enumerate() {
+            let Some(y) = *y else { continue };
+            let colour = line_colour(first + c);
+            let dash = (x1 - x0) / 60.0;
+            let pieces = (0..30).map(|i| {
+                let a = x0 + 2.0 * i as f64 * dash;
+                PathElement::new(vec![(a, y), ((a + dash).min(x1), y)], colour.stroke_width(2))
+            });
+            chart.draw_series(pieces).map_err(RenderError::draw)?;
         }
         Ok(())
     }
@@ -393,7 +453,7 @@ mod tests {
                 }
             }
         }
-        SweepPlot { title: "t".into(), axes, metrics: vec!["m1".into(), "m2".into()], points }
+        SweepPlot { title: "t".into(), axes, metrics: vec!["m1".into(), "m2".into()], points, cases: vec![] }
     }
 
     #[test]
@@ -457,7 +517,7 @@ mod tests {
             numeric: None,
         }];
         let points = (0..3).map(|c| SweepPoint { levels: vec![c], values: vec![Some(c as f64)] }).collect();
-        let p = SweepPlot { title: "cases".into(), axes, metrics: vec!["m".into()], points };
+        let p = SweepPlot { title: "cases".into(), axes, metrics: vec!["m".into()], points, cases: vec![] };
         let svg = render_sweep_svg(&p).unwrap();
         for label in ["base", "case 1", "case 2", "variant"] {
             assert!(svg.contains(&format!(">\n{label}\n<")) || svg.contains(&format!(">{label}<")), "{label}");
@@ -483,5 +543,20 @@ mod tests {
         assert!(render_sweep_svg(&p).is_err());
         p.axes.clear();
         assert!(render_sweep_svg(&p).is_err());
+    }
+
+    #[test]
+    fn cases_beside_a_sweep_are_dashed_lines_at_their_mean() {
+        let mut p = plot();
+        p.cases = vec![
+            SweepCase { label: "case 1".into(), values: vec![Some(10.0), Some(1.0)] },
+            SweepCase { label: "case 1".into(), values: vec![Some(12.0), Some(1.0)] },
+            SweepCase { label: "case 2".into(), values: vec![None, Some(2.0)] },
+        ];
+        assert_eq!(p.case_means(0), vec![("case 1".to_owned(), Some(11.0)), ("case 2".to_owned(), None)]);
+        let svg = render_sweep_svg(&p).unwrap();
+        assert!(svg.contains("case 1 (mean over seeds)") && svg.contains("case 2 (mean over seeds)"), "legend");
+        // The y range covers the cases' means.
+        assert!(svg.contains("11") || svg.contains("12"));
     }
 }

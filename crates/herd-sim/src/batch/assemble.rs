@@ -8,7 +8,7 @@ use super::{BatchError, BatchPlan, BatchReport};
 use crate::format::shortest;
 use crate::output::{FolderLock, ensure_dir, write_atomic};
 use crate::summary::{RunSummary, SummaryMetrics};
-use herd_render::sweep::{SweepAxis, SweepPlot, SweepPoint, render_sweep_svg};
+use herd_render::sweep::{SweepAxis, SweepCase, SweepPlot, SweepPoint, render_sweep_svg};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -139,6 +139,7 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
         v
     };
     let mut points = vec![];
+    let mut cases = vec![];
     let axes = if plan.sweep.is_empty() {
         // No swept key: one category per variant (the base, then each case).
         let mut labels = vec!["base".to_owned()];
@@ -153,8 +154,14 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
         vec![SweepAxis { name: "variant".into(), labels, numeric: None }]
     } else {
         for (run, outcome) in plan.runs.iter().zip(outcomes) {
-            if let (Some(levels), RunOutcome::Done(s)) = (&run.levels, outcome) {
-                points.push(SweepPoint { levels: levels.clone(), values: values(s) });
+            match (&run.levels, run.case, outcome) {
+                (Some(levels), _, RunOutcome::Done(s)) => {
+                    points.push(SweepPoint { levels: levels.clone(), values: values(s) })
+                }
+                (None, Some(c), RunOutcome::Done(s)) => {
+                    cases.push(SweepCase { label: format!("case {}", c + 1), values: values(s) })
+                }
+                _ => {}
             }
         }
         plan.sweep
@@ -173,7 +180,7 @@ fn sweep_plot(plan: &BatchPlan, outcomes: &[RunOutcome]) -> SweepPlot {
             })
             .collect()
     };
-    SweepPlot { title: plan.name.clone(), axes, metrics, points }
+    SweepPlot { title: plan.name.clone(), axes, metrics, points, cases }
 }
 
 /// Assembles `batch.csv`, `batch.json` and `sweep.svg` in `out_dir` from the run folders of
