@@ -55,6 +55,7 @@ pub mod planner;
 pub mod polygon;
 pub mod reference;
 pub mod rng;
+pub mod safety;
 pub mod world;
 
 #[cfg(test)]
@@ -73,4 +74,5 @@ pub use reference::{
     CubicSpline, GovernedClock, ReferenceMode, ReferencePath, ReferenceSample, ReferenceTrajectory, SplineError,
     TrapezoidalTimeLaw,
 };
+pub use safety::{SafetyConfig, SafetyMode};
 pub use world::{Obstacle, ObstacleContact, ObstacleRef, ObstacleShape, PolygonDefect, WallSide, World, WorldError};
