@@ -5,7 +5,9 @@
 //! (e.g. `density.components[1].sigma`).
 
 use herd_core::InvalidKey;
-use herd_core::error::{Short, require_finite, require_length, require_non_negative, require_positive};
+use herd_core::error::{
+    Short, require_coordinate, require_finite, require_length, require_non_negative, require_positive,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::laws::{LawRegistry, check_law_name};
@@ -83,7 +85,8 @@ pub struct DensityConfig {
 /// `Default` (also exactly what an empty table parses to):
 /// `count = 20`, `init = "random-in-domain"`, `law = "tvd-d1"`, `gain = 2.0`,
 /// `transform = "perspective"`, `max_speed_mps = 3.0`, `update_period_s = 0.005`,
-/// uniform density, `sensing_range_m = 1.0`, `min_clearance_m = 0.05`, `barrier_rate = 20.0`.
+/// uniform density, `sensing_range_m = 1.0`, `min_clearance_m = 0.05`, `barrier_rate = 20.0`,
+/// `radius_m = 0`, `model = "point"`, [`UnicycleConfig::default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FollowersConfig {
@@ -131,6 +134,98 @@ pub struct FollowersConfig {
     /// ([`check_time_step`]).
     #[serde(default = "FollowersConfig::default_barrier_rate")]
     pub barrier_rate: f64,
+    /// Every follower's body radius r, metres (finite, ≥ 0); default 0: point robots, as
+    /// before the key existed. Initial placement keeps bodies apart (centre distance ≥ 2r),
+    /// the obstacle filter keeps the centre `radius_m + min_clearance_m` from every obstacle,
+    /// and the robot–robot filter (`[safety]`, [`crate::safety::pairs`]) adds r to every
+    /// pair's distance. Not written when 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub radius_m: f64,
+    /// The motion model: `point` (default: a single integrator with `max_speed_mps`) or
+    /// `unicycle` (`[followers.unicycle]`, [`crate::Unicycle`]). Not written when `point`.
+    #[serde(default, skip_serializing_if = "ModelKind::is_point")]
+    pub model: ModelKind,
+    /// The unicycle's parameters (used when `model = "unicycle"`). Not written when default.
+    #[serde(default, skip_serializing_if = "UnicycleConfig::is_default")]
+    pub unicycle: UnicycleConfig,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// `followers.model`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKind {
+    /// ṗ = u, limited to `max_speed_mps` ([`crate::SingleIntegrator`]).
+    #[default]
+    Point,
+    /// A differential-drive robot steered through a point ahead of it ([`crate::Unicycle`]).
+    Unicycle,
+}
+
+impl ModelKind {
+    fn is_point(&self) -> bool {
+        *self == Self::Point
+    }
+}
+
+/// `[followers.unicycle]`: a unicycle steered by its projection point p + l (cos θ, sin θ).
+///
+/// `Default` (GRITSbot-like): `projection_distance_m = 0.05`, `max_linear_mps = 0.2`,
+/// `max_angular_radps = 3.6`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnicycleConfig {
+    /// l, the distance of the steered point ahead of the centre, metres (finite, > 0).
+    #[serde(default = "UnicycleConfig::default_projection_distance")]
+    pub projection_distance_m: f64,
+    /// |v| limit, m/s (finite, > 0).
+    #[serde(default = "UnicycleConfig::default_max_linear")]
+    pub max_linear_mps: f64,
+    /// |ω| limit, rad/s (finite, > 0).
+    #[serde(default = "UnicycleConfig::default_max_angular")]
+    pub max_angular_radps: f64,
+}
+
+impl UnicycleConfig {
+    /// Default l, m.
+    pub const DEFAULT_PROJECTION_DISTANCE_M: f64 = 0.05;
+    /// Default linear speed limit, m/s.
+    pub const DEFAULT_MAX_LINEAR_MPS: f64 = 0.2;
+    /// Default angular speed limit, rad/s.
+    pub const DEFAULT_MAX_ANGULAR_RADPS: f64 = 3.6;
+
+    fn default_projection_distance() -> f64 {
+        Self::DEFAULT_PROJECTION_DISTANCE_M
+    }
+    fn default_max_linear() -> f64 {
+        Self::DEFAULT_MAX_LINEAR_MPS
+    }
+    fn default_max_angular() -> f64 {
+        Self::DEFAULT_MAX_ANGULAR_RADPS
+    }
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks every value; keys relative to `[followers]` (`unicycle.max_linear_mps`, …).
+    pub fn validate(&self) -> Result<(), InvalidKey> {
+        require_length("unicycle.projection_distance_m", self.projection_distance_m)?;
+        require_positive("unicycle.max_linear_mps", self.max_linear_mps)?;
+        require_positive("unicycle.max_angular_radps", self.max_angular_radps)
+    }
+}
+
+impl Default for UnicycleConfig {
+    fn default() -> Self {
+        Self {
+            projection_distance_m: Self::DEFAULT_PROJECTION_DISTANCE_M,
+            max_linear_mps: Self::DEFAULT_MAX_LINEAR_MPS,
+            max_angular_radps: Self::DEFAULT_MAX_ANGULAR_RADPS,
+        }
+    }
 }
 
 /// Checks that the safety filter's guarantee holds for steps of `dt_s`: `barrier_rate · dt_s
@@ -268,6 +363,21 @@ impl FollowersConfig {
             ));
         }
         require_positive("barrier_rate", self.barrier_rate)?;
+        require_non_negative("radius_m", self.radius_m)?;
+        require_coordinate("radius_m", self.radius_m)?;
+        if self.radius_m + self.min_clearance_m >= self.sensing_range_m {
+            return Err(InvalidKey::new(
+                "radius_m",
+                format!(
+                    "radius_m + min_clearance_m = {} m must be below sensing_range_m = {} m (a follower must sense \
+                     an obstacle before its body is that close), got radius_m = {} m",
+                    Short(self.radius_m + self.min_clearance_m),
+                    Short(self.sensing_range_m),
+                    Short(self.radius_m)
+                ),
+            ));
+        }
+        self.unicycle.validate()?;
         match self.density.kind {
             DensityKind::Uniform => {
                 if !self.density.components.is_empty() {
@@ -315,6 +425,9 @@ impl Default for FollowersConfig {
             sensing_range_m: Self::DEFAULT_SENSING_RANGE_M,
             min_clearance_m: Self::DEFAULT_MIN_CLEARANCE_M,
             barrier_rate: Self::DEFAULT_BARRIER_RATE,
+            radius_m: 0.0,
+            model: ModelKind::Point,
+            unicycle: UnicycleConfig::default(),
         }
     }
 }

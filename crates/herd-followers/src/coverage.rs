@@ -6,11 +6,12 @@ use crate::error::FollowerError;
 use crate::ids::{MaybeMesh, MeshIndex};
 use crate::laws::{CoverageLaw, LawOutcome, LawRegistry, built_in, check_law_name};
 use crate::location::DomainMaps;
-use crate::model::{FollowerModel, SingleIntegrator};
+use crate::model::{FollowerModel, built_in_model};
 use crate::parallel::min_split;
-use crate::safety::{AdvanceReport, Barrier, SafetyFilter};
+use crate::safety::{AdvanceReport, Barrier, LeaderBodies, PairClearance, PairParams, SafetyFilter};
 use crate::voronoi::VoronoiCells;
-use herd_core::{LeaderDomain, Vec2, World};
+use herd_core::error::Short;
+use herd_core::{InvalidKey, LeaderDomain, SafetyConfig, Vec2, World};
 use rand::Rng;
 use rayon::prelude::*;
 
@@ -63,7 +64,7 @@ pub struct StepReport {
 /// world velocities with its [`CoverageLaw`] and hands them to its [`FollowerModel`], which
 /// holds the commands; [`Coverage::advance`] filters them against the obstacles each follower
 /// senses ([`crate::safety`]) and moves the followers with the result (the built-in
-/// [`SingleIntegrator`]: explicit Euler) for any number of smaller steps.
+/// [`crate::SingleIntegrator`]: explicit Euler) for any number of smaller steps.
 /// [`Coverage::locate_all`] and [`Coverage::evaluate`] are for recording and change neither
 /// commands nor the mesh-hysteresis state.
 #[derive(Debug)]
@@ -92,13 +93,19 @@ pub struct Coverage {
     cells: VoronoiCells,
     report: StepReport,
     evaluation: CoverageMetrics,
+    /// `followers.radius_m`.
+    radius_m: f64,
+    /// `followers.min_clearance_m` (the body's clearance from obstacles).
+    body_clearance_m: f64,
 }
 
 impl Coverage {
     /// Validates `cfg` and places `cfg.count` followers in `domain`: uniform random in Q̃ (from
-    /// `rng`), a grid in Q̃, or the explicit world positions, mapped to the world. The law is
-    /// the built-in one `cfg.law` names; the motion model is a [`SingleIntegrator`] with
-    /// `cfg.max_speed_mps`.
+    /// `rng`), a grid in Q̃, or the explicit world positions, mapped to the world; with
+    /// `radius_m > 0` no two bodies overlap (random placement redraws a follower that would,
+    /// an overlapping grid or list is an error naming `count` or `positions`). The law is the
+    /// built-in one `cfg.law` names; the motion model the one `cfg.model` names
+    /// ([`built_in_model`], a unicycle starting along heading 0).
     pub fn new<R: Rng + ?Sized>(
         cfg: &FollowersConfig,
         domain: &dyn LeaderDomain,
@@ -140,6 +147,7 @@ impl Coverage {
                 let pts = cfg.positions.as_deref().unwrap_or_default();
                 pts.iter().map(|p| Vec2::new(p[0], p[1])).collect()
             }
+            InitKind::RandomInDomain if cfg.radius_m > 0.0 => random_apart(cfg, domain, &maps, rng, &mut virt)?,
             InitKind::RandomInDomain => {
                 for _ in 0..n {
                     let u = rng.random::<f64>() * rect.width;
@@ -153,6 +161,9 @@ impl Coverage {
                 virt.iter().map(|&p| maps.to_world(maps.mesh_of_u(p.x), p).unwrap_or(p)).collect()
             }
         };
+        if cfg.radius_m > 0.0 {
+            check_apart(cfg, &positions)?;
+        }
         let mut me = Self::with_maps(cfg, maps, positions, law, model)?;
         if !virt.is_empty() {
             for (s, p) in me.mesh_state.iter_mut().zip(&virt) {
@@ -207,13 +218,18 @@ impl Coverage {
         let n = positions.len();
         check_finite(&positions)?;
         model.init(&positions)?;
+        let barrier = Barrier {
+            min_clearance_m: body_clearance(cfg.min_clearance_m, cfg.radius_m, model.body_offset_m()),
+            ..Barrier::from_config(cfg)
+        };
+        check_barrier(&barrier, cfg.radius_m)?;
         let mut me = Self {
             law,
             model,
             gain: cfg.gain,
             density: Density::from_config(&cfg.density),
             maps,
-            safety: SafetyFilter::new(Barrier::from_config(cfg), n),
+            safety: SafetyFilter::new(barrier, n),
             positions,
             velocities: vec![Vec2::zeros(); n],
             applied: vec![Vec2::zeros(); n],
@@ -228,6 +244,8 @@ impl Coverage {
             cells: VoronoiCells::new(),
             report: StepReport::default(),
             evaluation: CoverageMetrics::default(),
+            radius_m: cfg.radius_m,
+            body_clearance_m: cfg.min_clearance_m,
         };
         let mut state = std::mem::take(&mut me.mesh_state);
         me.locate_into(&mut state);
@@ -310,9 +328,68 @@ impl Coverage {
         self.safety.min_distance_m(&self.positions)
     }
 
-    /// The safety filter's parameters (from `[followers]`).
+    /// The obstacle filter's parameters (from `[followers]`; `min_clearance_m` there is the
+    /// centre's: `followers.min_clearance_m` plus the radius, the model's body offset and,
+    /// with `safety.mode = "barrier"`, at least `safety.margin_m` of gap).
     pub fn barrier(&self) -> &Barrier {
         self.safety.barrier()
+    }
+
+    /// Turns the robot–robot filter on or off from `[safety]` (validated; the key is relative
+    /// to `[safety]`). On: every [`Self::advance_among`] filters every follower against
+    /// obstacles, followers and leaders (radius `followers.radius_m` plus the model's body
+    /// offset, gap `margin_m`, barrier γ), and the obstacle clearance of the body becomes
+    /// `max(followers.min_clearance_m, margin_m)`. Off (`mode = "none"`): the obstacle
+    /// filter of [`Self::advance`] as before. Resets the filter's state.
+    pub fn set_safety(&mut self, safety: &SafetyConfig) -> Result<(), FollowerError> {
+        safety.validate().map_err(FollowerError::Safety)?;
+        let offset = self.model.body_offset_m();
+        let n = self.positions.len();
+        let mut barrier = *self.safety.barrier();
+        if safety.is_barrier() {
+            let gap = self.body_clearance_m.max(safety.margin_m);
+            barrier.min_clearance_m = body_clearance(gap, self.radius_m, offset);
+            check_barrier(&barrier, self.radius_m)?;
+            let params =
+                PairParams { radius_m: self.radius_m + offset, margin_m: safety.margin_m, gamma: safety.gamma };
+            self.safety = SafetyFilter::with_pairs(barrier, n, params);
+        } else {
+            barrier.min_clearance_m = body_clearance(self.body_clearance_m, self.radius_m, offset);
+            self.safety = SafetyFilter::new(barrier, n);
+        }
+        Ok(())
+    }
+
+    /// The exact smallest clearances now, m: over follower pairs (centre distance − 2r) and
+    /// between followers and the leaders at `leader_positions_world` of radius
+    /// `leader_radius_m` (− r − r_L); +∞ without such pairs. r is the pair filter's radius
+    /// (`radius_m` plus the model's body offset) when it is on, else `radius_m`. O(N) with a
+    /// bucket grid (see [`crate::safety::pairs`]); for recording.
+    pub fn pair_clearance(&mut self, leader_positions_world: &[Vec2], leader_radius_m: f64) -> PairClearance {
+        let r = self.radius_m + self.model.body_offset_m();
+        self.safety.pair_clearance(&self.positions, leader_positions_world, leader_radius_m, r)
+    }
+
+    /// `followers.radius_m`, m.
+    pub fn radius_m(&self) -> f64 {
+        self.radius_m
+    }
+
+    /// Each follower's heading θ, rad in (−π, π], for a model with headings (the
+    /// [`crate::Unicycle`]); `None` for the single integrator.
+    pub fn headings_rad(&self) -> Option<&[f64]> {
+        self.model.headings_rad()
+    }
+
+    /// Each follower's angular velocity ω over the last advance, rad/s (unicycle), or `None`.
+    pub fn angular_velocities_radps(&self) -> Option<&[f64]> {
+        self.model.angular_velocities_radps()
+    }
+
+    /// Each follower's body centre, world frame, m, when the controlled point
+    /// ([`Self::positions_world`]) is not the centre (unicycle: `p − l e(θ)`), or `None`.
+    pub fn body_centres_world(&self) -> Option<&[Vec2]> {
+        self.model.body_centres_world()
     }
 
     /// The maps of the last update / evaluation.
@@ -384,6 +461,25 @@ impl Coverage {
     /// Errors: [`FollowerError::BadTimeStep`] for a negative or non-finite `dt_s`,
     /// [`FollowerError::BarrierStep`] when `barrier_rate · dt_s > 1`.
     pub fn advance(&mut self, dt_s: f64, world: &World) -> Result<AdvanceReport, FollowerError> {
+        self.advance_among(dt_s, world, LeaderBodies::NONE)
+    }
+
+    /// [`Self::advance`] among the leaders: with `safety.mode = "barrier"`
+    /// ([`Self::set_safety`]) every follower's command is filtered against the obstacles it
+    /// senses, the other followers and the `leaders` in one QP ([`crate::safety::pairs`]), so
+    /// that no two robots come closer than their radii plus `safety.margin_m`; the report then
+    /// carries `safety_active`, `infeasible` and the exact `pair_clearance` after the step.
+    /// Without it the leaders are not used (only checked) and this is [`Self::advance`].
+    ///
+    /// Errors: as [`Self::advance`]; [`FollowerError::VelocityCount`],
+    /// [`FollowerError::NonFiniteLeader`] and [`FollowerError::BadLeaderRadius`] for bad
+    /// leader bodies.
+    pub fn advance_among(
+        &mut self,
+        dt_s: f64,
+        world: &World,
+        leaders: LeaderBodies<'_>,
+    ) -> Result<AdvanceReport, FollowerError> {
         if !(dt_s.is_finite() && dt_s >= 0.0) {
             return Err(FollowerError::BadTimeStep(dt_s));
         }
@@ -391,7 +487,22 @@ impl Coverage {
         if barrier_rate * dt_s > 1.0 {
             return Err(FollowerError::BarrierStep { barrier_rate, dt_s });
         }
+        check_leaders(&leaders)?;
         let speed_limit = self.model.speed_limit_mps();
+        if self.safety.pair_params().is_some() {
+            self.safety.filter_pairs(
+                world,
+                &self.positions,
+                &self.velocities,
+                &mut self.applied,
+                leaders,
+                dt_s,
+                speed_limit,
+            );
+            self.model.advance(&mut self.positions, &mut self.applied, dt_s);
+            self.safety.measure_pairs(&self.positions, leaders, dt_s);
+            return Ok(*self.safety.report());
+        }
         self.safety.filter(world, &self.positions, &self.velocities, &mut self.applied, dt_s, speed_limit);
         self.model.advance(&mut self.positions, &mut self.applied, dt_s);
         self.safety.measure(&self.positions, &self.velocities);
@@ -489,11 +600,165 @@ fn check_finite(positions: &[Vec2]) -> Result<(), FollowerError> {
 
 type Parts = (Box<dyn CoverageLaw>, Box<dyn FollowerModel>);
 
-/// The built-in law `cfg.law` names and a [`SingleIntegrator`] with `cfg.max_speed_mps`.
+/// The built-in law `cfg.law` names and the built-in model `cfg.model` names (a
+/// [`crate::SingleIntegrator`] with `cfg.max_speed_mps`, or a unicycle starting along heading 0).
 fn built_in_parts(cfg: &FollowersConfig) -> Result<Parts, FollowerError> {
     check_law_name(&cfg.law, LawRegistry::BUILT_IN)?;
     let law = built_in(&cfg.law).expect("every name in LawRegistry::BUILT_IN has a built-in law");
-    Ok((law, Box::new(SingleIntegrator::from_config(cfg))))
+    Ok((law, built_in_model(cfg, 0.0)))
+}
+
+/// The obstacle filter's clearance of the controlled point: the body's gap, plus its radius
+/// and the model's body offset (`gap` itself, bit for bit, for point robots).
+fn body_clearance(gap_m: f64, radius_m: f64, offset_m: f64) -> f64 {
+    if radius_m == 0.0 && offset_m == 0.0 { gap_m } else { gap_m + radius_m + offset_m }
+}
+
+/// The centre's clearance must be sensed before it is reached.
+fn check_barrier(barrier: &Barrier, radius_m: f64) -> Result<(), FollowerError> {
+    if barrier.min_clearance_m < barrier.sensing_range_m {
+        return Ok(());
+    }
+    Err(FollowerError::Config(InvalidKey::new(
+        "radius_m",
+        format!(
+            "the obstacle clearance of a follower's centre, {} m (radius_m = {} m, the model's body offset and the \
+             gap), must be below sensing_range_m = {} m",
+            Short(barrier.min_clearance_m),
+            Short(radius_m),
+            Short(barrier.sensing_range_m)
+        ),
+    )))
+}
+
+fn check_leaders(leaders: &LeaderBodies<'_>) -> Result<(), FollowerError> {
+    if leaders.positions_world.len() != leaders.velocities_world.len() {
+        return Err(FollowerError::VelocityCount {
+            positions: leaders.positions_world.len(),
+            velocities: leaders.velocities_world.len(),
+        });
+    }
+    if !(leaders.radius_m.is_finite() && leaders.radius_m >= 0.0) {
+        return Err(FollowerError::BadLeaderRadius(leaders.radius_m));
+    }
+    let finite = |v: &Vec2| v.x.is_finite() && v.y.is_finite();
+    match leaders.positions_world.iter().zip(leaders.velocities_world).position(|(p, v)| !(finite(p) && finite(v))) {
+        None => Ok(()),
+        Some(index) => {
+            let (p, v) = (leaders.positions_world[index], leaders.velocities_world[index]);
+            Err(FollowerError::NonFiniteLeader { index, px: p.x, py: p.y, vx: v.x, vy: v.y })
+        }
+    }
+}
+
+/// The world area of the leaders' meshes, m² (shoelace, each mesh counter-clockwise).
+fn domain_area_m2(domain: &dyn LeaderDomain) -> (f64, f64) {
+    let x = domain.positions_world();
+    let (mut area, mut perimeter) = (0.0, 0.0);
+    for m in domain.meshes() {
+        let q = m.corners.map(|k| x[k]);
+        area += herd_core::geom::signed_area(&q).abs();
+        perimeter += (0..4).map(|k| (q[(k + 1) % 4] - q[k]).norm()).sum::<f64>();
+    }
+    (area, perimeter)
+}
+
+/// Random placement with bodies apart: uniform draws in Q̃ mapped to the world, each kept
+/// only when its centre is at least 2 r from every kept one (random sequential addition).
+/// Fails, naming `count`, when the bodies cannot fit (above the densest packing's density)
+/// or the draws do not find room for all of them.
+fn random_apart<R: Rng + ?Sized>(
+    cfg: &FollowersConfig,
+    domain: &dyn LeaderDomain,
+    maps: &DomainMaps,
+    rng: &mut R,
+    virt: &mut Vec<Vec2>,
+) -> Result<Vec<Vec2>, FollowerError> {
+    let (n, r) = (cfg.count, cfg.radius_m);
+    let rect = maps.rect();
+    let (area, perimeter) = domain_area_m2(domain);
+    // Disks of radius r centred in D lie in D ⊕ B_r; no packing of the plane is denser than
+    // π/√12.
+    let room = (area + perimeter * r + std::f64::consts::PI * r * r) * (std::f64::consts::PI / 12f64.sqrt())
+        / (std::f64::consts::PI * r * r);
+    let too_many = |placed: usize| {
+        FollowerError::Config(InvalidKey::new(
+            "count",
+            format!(
+                "{n} followers of radius_m = {} m do not fit without overlap in the start domain ({} m²; no packing \
+                 holds more than {} of them, and random placement found room for {placed}): lower count or \
+                 radius_m, or use init = \"grid\"",
+                Short(r),
+                Short(area),
+                room.floor()
+            ),
+        ))
+    };
+    if n as f64 > room {
+        return Err(too_many(0));
+    }
+    let cell = 2.0 * r;
+    let mut buckets: std::collections::HashMap<(i64, i64), Vec<u32>> = std::collections::HashMap::new();
+    let mut world: Vec<Vec2> = Vec::with_capacity(n);
+    let key = |p: Vec2| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+    let attempts = 64 * n + 1000;
+    for _ in 0..attempts {
+        if world.len() == n {
+            break;
+        }
+        let u = rng.random::<f64>() * rect.width;
+        let v = rng.random::<f64>() * rect.height;
+        let pv = Vec2::new(u, v);
+        let p = maps.to_world(maps.mesh_of_u(u), pv).unwrap_or(pv);
+        let (kx, ky) = key(p);
+        let clash = (kx - 1..=kx + 1).any(|x| {
+            (ky - 1..=ky + 1).any(|y| {
+                buckets
+                    .get(&(x, y))
+                    .is_some_and(|b| b.iter().any(|&j| (p - world[j as usize]).norm_squared() < cell * cell))
+            })
+        });
+        if !clash {
+            buckets.entry((kx, ky)).or_default().push(world.len() as u32);
+            world.push(p);
+            virt.push(pv);
+        }
+    }
+    if world.len() < n {
+        return Err(too_many(world.len()));
+    }
+    Ok(world)
+}
+
+/// Every pair of placed bodies at least 2 r apart (grid and explicit placement).
+fn check_apart(cfg: &FollowersConfig, positions: &[Vec2]) -> Result<(), FollowerError> {
+    let r = cfg.radius_m;
+    let mut grid = crate::safety::pairs::Grid::default();
+    grid.build(positions, 2.0 * r);
+    let mut worst: Option<(f64, usize, usize)> = None;
+    for (i, p) in positions.iter().enumerate() {
+        grid.for_each_near(*p, |j| {
+            let d = (p - positions[j]).norm();
+            if j > i && d < 2.0 * r && worst.is_none_or(|(w, _, _)| d < w) {
+                worst = Some((d, i, j));
+            }
+        });
+    }
+    let Some((d, i, j)) = worst else { return Ok(()) };
+    let (key, how) = match cfg.init {
+        InitKind::Explicit => ("positions", "the explicit positions put"),
+        InitKind::Grid => ("count", "init = \"grid\" puts"),
+        InitKind::RandomInDomain => ("count", "random placement put"),
+    };
+    Err(FollowerError::Config(InvalidKey::new(
+        key,
+        format!(
+            "{how} followers {i} and {j} {} m apart, closer than 2 radius_m = {} m: their bodies overlap (lower count \
+             or radius_m)",
+            Short(d),
+            Short(2.0 * r)
+        ),
+    )))
 }
 
 /// `n` cell centres of a near-square grid over `[0, width] × [0, height]`, row by row.

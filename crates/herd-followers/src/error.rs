@@ -10,6 +10,13 @@ pub enum FollowerError {
     /// A `[followers]` key failed validation (key path relative to `[followers]`).
     #[error("invalid [followers] configuration: {0}")]
     Config(#[from] InvalidKey),
+    /// A `[safety]` key failed validation (key path relative to `[safety]`).
+    #[error("invalid [safety] configuration: {0}")]
+    Safety(InvalidKey),
+    /// The leaders' body radius given to [`crate::Coverage::advance_among`] is negative or
+    /// not finite.
+    #[error("the leaders' radius must be finite and >= 0, got {0} m")]
+    BadLeaderRadius(f64),
     /// The leader domain has no mesh (fewer than 4 leaders).
     #[error("the leader domain has no meshes ({leaders} leaders; at least 4 are needed)")]
     NoMeshes {

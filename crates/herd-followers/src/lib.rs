@@ -46,11 +46,19 @@
 //! - the coverage-law seam [`CoverageLaw`] with the built-ins [`Lloyd`], [`TvdD1`], [`TvdC`]
 //!   (faer sparse LU) and [`BlockJacobi`], and the open [`LawRegistry`] that builds one from
 //!   `followers.law`;
-//! - the follower motion-model seam [`FollowerModel`] and the built-in [`SingleIntegrator`];
+//! - the follower motion-model seam [`FollowerModel`] and the built-ins [`SingleIntegrator`]
+//!   (`followers.model = "point"`) and [`Unicycle`] (`"unicycle"`: steered through its
+//!   projection point, exact arcs), chosen by [`built_in_model`];
 //! - the followers' obstacle safety filter ([`safety`], [`Barrier`]): each follower senses the
 //!   obstacles within its own `sensing_range_m` and its velocity is filtered by a discrete
 //!   barrier, proved for convex obstacles, so that it never comes closer than
 //!   `min_clearance_m` to any obstacle (nor deeper, if it starts closer);
+//! - robot size (`followers.radius_m`: placement keeps bodies apart) and the robot–robot
+//!   filter ([`safety::pairs`], `[safety]` = `herd_core::SafetyConfig`, turned on by
+//!   [`Coverage::set_safety`]): one QP per follower over obstacles, followers and leaders
+//!   ([`LeaderBodies`], passed to [`Coverage::advance_among`]), a discrete-time barrier with
+//!   the pair split half and half, so that no two robots come closer than their radii plus
+//!   `safety.margin_m`;
 //! - the stateful controller the integration crate drives ([`Coverage`]) and its scenario
 //!   table `[followers]` ([`FollowersConfig`]).
 //!
@@ -58,7 +66,8 @@
 //! The leaders are seen only through `herd_core::LeaderDomain`. This crate depends on
 //! `herd-core` and never on `herd-leaders`, `herd-planner` or `herd-sim`. It holds no leader
 //! dynamics, no time loop and no recording: the integration crate calls
-//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] with the current
+//! [`Coverage::update`] every `update_period_s` and [`Coverage::advance`] (or, with the
+//! robot–robot filter, [`Coverage::advance_among`] with the leaders' bodies) with the current
 //! `herd_core::World` every step (after [`check_time_step`] once at start-up). Laws and
 //! motion models of the caller's own plug in through [`Coverage::with_parts`] (and a
 //! [`LawRegistry`] for names in scenario files).
@@ -83,7 +92,8 @@ pub mod safety;
 pub mod voronoi;
 
 pub use config::{
-    DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, TransformKind, check_time_step,
+    DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, InitKind, ModelKind, TransformKind,
+    UnicycleConfig, check_time_step,
 };
 pub use coverage::{Coverage, CoverageMetrics, FollowerLocation, StepReport};
 pub use delaunay::TriangulationStats;
@@ -95,8 +105,8 @@ pub use laws::{
     BlockJacobi, CoverageLaw, LawConstructor, LawOutcome, LawRegistry, Lloyd, TVD_C_MAX_CONDITION, TvdC, TvdD1,
 };
 pub use location::{DomainMaps, Location, MeshMap};
-pub use model::{FollowerModel, SingleIntegrator};
+pub use model::{FollowerModel, SingleIntegrator, Unicycle, built_in_model};
 pub use parallel::PARALLEL_MIN_GENERATORS;
 pub use rect::Rect;
-pub use safety::{AdvanceReport, Barrier};
+pub use safety::{AdvanceReport, Barrier, LeaderBodies, PairClearance, PairParams};
 pub use voronoi::VoronoiCells;

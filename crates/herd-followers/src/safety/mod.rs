@@ -77,14 +77,17 @@
 //! # Ok::<(), herd_core::WorldError>(())
 //! ```
 
+pub mod pairs;
 mod qp;
 mod shapes;
 
+pub use pairs::{LeaderBodies, MAX_CONSTRAINTS, PairClearance, PairParams};
 pub use qp::MAX_SENSED_OBSTACLES;
 
 use crate::config::FollowersConfig;
 use crate::parallel::min_split_light;
 use herd_core::{Vec2, World};
+use pairs::PairFilter;
 use qp::{Constraint, Resolved, Sensed, limit_speed};
 use rayon::prelude::*;
 use shapes::Shapes;
@@ -239,7 +242,7 @@ pub struct Filtered {
 }
 
 /// What one [`crate::Coverage::advance`] did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdvanceReport {
     /// Followers whose velocity the filter changed (constraints or speed cap).
     pub filtered: usize,
@@ -247,8 +250,31 @@ pub struct AdvanceReport {
     /// closer than `min_clearance_m` to two obstacles) or too many obstacles were sensed.
     pub stopped: usize,
     /// Followers checked against the obstacles in this step; the others provably needed no
-    /// filtering ([`crate::safety`], "Which followers are checked").
+    /// filtering ([`crate::safety`], "Which followers are checked"). Every follower with
+    /// `safety.mode = "barrier"`.
     pub checked: usize,
+    /// `safety.mode = "barrier"`: followers whose command the robot–robot filter (obstacles,
+    /// followers and leaders in one QP, [`pairs`]) changed; 0 otherwise.
+    pub safety_active: usize,
+    /// `safety.mode = "barrier"`: followers whose QP had no solution within the speed cap
+    /// (or more than [`MAX_CONSTRAINTS`] constraints) and braked to zero; 0 otherwise.
+    pub infeasible: usize,
+    /// `safety.mode = "barrier"`: the exact smallest clearances (centre distance minus radii)
+    /// over follower pairs and follower–leader pairs after the step, m; +∞ otherwise.
+    pub pair_clearance: PairClearance,
+}
+
+impl Default for AdvanceReport {
+    fn default() -> Self {
+        Self {
+            filtered: 0,
+            stopped: 0,
+            checked: 0,
+            safety_active: 0,
+            infeasible: 0,
+            pair_clearance: PairClearance::NONE,
+        }
+    }
 }
 
 /// One follower's distance bound.
@@ -319,6 +345,9 @@ pub(crate) struct SafetyFilter {
     clock_s: f64,
     step: Step,
     report: AdvanceReport,
+    /// The robot–robot filter (`safety.mode = "barrier"`), which then checks every follower
+    /// every step against obstacles, followers and leaders in one QP.
+    pairs: Option<PairFilter>,
 }
 
 impl SafetyFilter {
@@ -337,6 +366,88 @@ impl SafetyFilter {
             clock_s: 0.0,
             step: Step { t_s: 0.0, end_s: 0.0, cap_mps: 0.0 },
             report: AdvanceReport::default(),
+            pairs: None,
+        }
+    }
+
+    /// The same filter with the robot–robot barrier on.
+    pub(crate) fn with_pairs(barrier: Barrier, followers: usize, params: PairParams) -> Self {
+        Self { pairs: Some(PairFilter::new(params)), ..Self::new(barrier, followers) }
+    }
+
+    /// The robot–robot barrier's parameters, when it is on.
+    pub(crate) fn pair_params(&self) -> Option<PairParams> {
+        self.pairs.as_ref().map(|p| p.params)
+    }
+
+    /// The robot–robot filter's pass: every follower's command filtered against the sensed
+    /// obstacles, the other followers and the leaders in one QP ([`pairs`]). Distance bounds
+    /// are not kept in this mode (`all` stays set).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn filter_pairs(
+        &mut self,
+        world: &World,
+        positions: &[Vec2],
+        commands: &[Vec2],
+        applied: &mut [Vec2],
+        leaders: LeaderBodies<'_>,
+        dt_s: f64,
+        model_speed_limit_mps: Option<f64>,
+    ) {
+        let barrier = self.barrier;
+        if !self.shapes.describes(world, barrier.sensing_range_m) {
+            self.shapes.rebuild(world, barrier.sensing_range_m);
+        }
+        self.all = true;
+        let cap_mps = barrier.speed_cap(model_speed_limit_mps, self.shapes.max_speed_mps());
+        let t = self.clock_s;
+        self.step = Step { t_s: t, end_s: t + dt_s, cap_mps };
+        let pairs = self.pairs.as_mut().expect("filter_pairs is called with the pair filter on");
+        let counts = pairs.filter(
+            &self.shapes,
+            barrier.barrier_rate,
+            barrier.min_clearance_m,
+            positions,
+            commands,
+            applied,
+            leaders,
+            dt_s,
+            cap_mps,
+        );
+        self.report = AdvanceReport {
+            filtered: counts.active,
+            stopped: counts.infeasible,
+            checked: positions.len(),
+            safety_active: counts.active,
+            infeasible: counts.infeasible,
+            pair_clearance: PairClearance::NONE,
+        };
+    }
+
+    /// After the robot–robot filter's move: the exact clearances into the report. Ends the
+    /// step.
+    pub(crate) fn measure_pairs(&mut self, positions: &[Vec2], leaders: LeaderBodies<'_>, dt_s: f64) {
+        self.clock_s = self.step.end_s;
+        if let Some(p) = self.pairs.as_mut() {
+            self.report.pair_clearance = p.clearance_after(positions, leaders, dt_s);
+        }
+    }
+
+    /// The exact smallest clearances now (the pair filter's radius, or `radius_m` without it).
+    pub(crate) fn pair_clearance(
+        &mut self,
+        positions: &[Vec2],
+        leader_positions: &[Vec2],
+        leader_radius_m: f64,
+        radius_m: f64,
+    ) -> PairClearance {
+        match self.pairs.as_mut() {
+            Some(p) => p.clearance(positions, leader_positions, leader_radius_m),
+            None => PairFilter::new(PairParams { radius_m, margin_m: 0.0, gamma: 1.0 }).clearance(
+                positions,
+                leader_positions,
+                leader_radius_m,
+            ),
         }
     }
 
@@ -423,7 +534,12 @@ impl SafetyFilter {
             .with_min_len(min_split_light(n, PAR_LEN))
             .map(one)
             .reduce(Counts::default, |a, b| a + b);
-        self.report = AdvanceReport { filtered: counts.filtered, stopped: counts.stopped, checked: counts.checked };
+        self.report = AdvanceReport {
+            filtered: counts.filtered,
+            stopped: counts.stopped,
+            checked: counts.checked,
+            ..AdvanceReport::default()
+        };
     }
 
     /// The followers whose time has ended, from the due and urgent lists, on the calling thread.
@@ -464,7 +580,12 @@ impl SafetyFilter {
                 check(i as usize, w, &mut self.checked);
             }
         }
-        self.report = AdvanceReport { filtered: counts.filtered, stopped: counts.stopped, checked: counts.checked };
+        self.report = AdvanceReport {
+            filtered: counts.filtered,
+            stopped: counts.stopped,
+            checked: counts.checked,
+            ..AdvanceReport::default()
+        };
     }
 
     /// Sorts the followers whose time ends before `until_s`, the next scan, into the due list.
