@@ -10,11 +10,16 @@
 //! turns rigidly by ω·dt (ω = 0.1 rad/s, so ∂T/∂t is not zero). The triangulation is therefore
 //! repaired from the previous step's, as in a run, not rebuilt; the rebuild and repair counts are
 //! printed at the end of each group.
+//!
+//! `pair_barrier` (N = 1 000, 10 000) times one step of the robot–robot safety filter on the
+//! same setup, to compare with `step_tvd_d1_uniform`.
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use herd_core::domain::ladder_rest_positions;
 use herd_core::rng::{Stream, seeded_stream};
-use herd_core::{Aabb2, DomainView, Mesh, Obstacle, ObstacleShape, Vec2, World, ladder_meshes};
-use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig};
+use herd_core::{
+    Aabb2, DomainView, Mesh, Obstacle, ObstacleShape, SafetyConfig, SafetyMode, Vec2, World, ladder_meshes,
+};
+use herd_followers::{Coverage, DensityConfig, DensityKind, FollowersConfig, GaussianComponentConfig, LeaderBodies};
 use rand::Rng;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 use std::hint::black_box;
@@ -147,6 +152,9 @@ fn bench(c: &mut Criterion) {
             let (rebuilds, repairs) = cov.cells().triangulation_counts();
             eprintln!("{name} N={n}: triangulation rebuilds {rebuilds}, repairs {repairs}");
         }
+        if n == 1_000 || n == 10_000 {
+            pair_barrier(&mut group, n);
+        }
         group.finish();
     }
 }
@@ -244,6 +252,50 @@ fn crowd(c: &mut Criterion) {
         }
         group.finish();
     }
+}
+
+/// `pair_barrier`: one step of the robot–robot filter (`safety.mode = "barrier"`, radius
+/// 0.01 m, margin 0.005 m, γ = 0.5) on the `step_tvd_d1_uniform` setup, the ladder's leaders
+/// (radius 0.1 m) included: the timed part is `advance_among` alone (grids, one QP per
+/// follower, the move, the exact clearances after it); the `tvd-d1` update that gives the
+/// commands and the ladder's turn run untimed before each step. The budget: at most
+/// one `step_tvd_d1_uniform`.
+fn pair_barrier(group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>, n: usize) {
+    let mut setup = Setup::new(n);
+    let cfg = FollowersConfig {
+        count: n,
+        law: "tvd-d1".into(),
+        max_speed_mps: f64::INFINITY,
+        radius_m: 0.01,
+        ..FollowersConfig::default()
+    };
+    let mut cov = Coverage::new(&cfg, &setup.view(), &mut seeded_stream(0, Stream::FollowerInit)).expect("valid setup");
+    let safety = SafetyConfig { mode: SafetyMode::Barrier, margin_m: 0.005, gamma: 0.5 };
+    cov.set_safety(&safety).expect("valid safety");
+    let open = World::new(Aabb2::new(Vec2::new(-1e6, -1e6), Vec2::new(1e6, 1e6)), Vec::new()).expect("valid world");
+    let (mut active, mut infeasible, mut steps) = (0, 0, 0);
+    group.bench_function(BenchmarkId::new("pair_barrier", n), |b| {
+        b.iter_custom(|iters| {
+            let mut spent = Duration::ZERO;
+            for _ in 0..iters {
+                cov.update(&setup.view()).expect("update");
+                let leaders = LeaderBodies {
+                    positions_world: &setup.positions,
+                    velocities_world: &setup.velocities,
+                    radius_m: 0.1,
+                };
+                let started = Instant::now();
+                let report = cov.advance_among(DT_S, &open, leaders).expect("finite step");
+                spent += started.elapsed();
+                (active, infeasible, steps) =
+                    (active + report.safety_active, infeasible + report.infeasible, steps + 1);
+                black_box(report);
+                setup.turn(DT_S);
+            }
+            spent
+        })
+    });
+    eprintln!("pair_barrier N={n}: {steps} steps, changed commands {active}, infeasible {infeasible}");
 }
 
 fn advance(cov: &mut Coverage, dt_s: f64, world: &World) {
