@@ -399,9 +399,14 @@ impl SafetyFilter {
             self.shapes.rebuild(world, barrier.sensing_range_m);
         }
         self.all = true;
-        let cap_mps = barrier.speed_cap(model_speed_limit_mps, self.shapes.max_speed_mps());
+        // Without obstacles the sensing cap is not needed: the model's limit, if any.
+        let cap_mps = if self.shapes.len() == 0 {
+            model_speed_limit_mps
+        } else {
+            Some(barrier.speed_cap(model_speed_limit_mps, self.shapes.max_speed_mps()))
+        };
         let t = self.clock_s;
-        self.step = Step { t_s: t, end_s: t + dt_s, cap_mps };
+        self.step = Step { t_s: t, end_s: t + dt_s, cap_mps: cap_mps.unwrap_or(f64::INFINITY) };
         let pairs = self.pairs.as_mut().expect("filter_pairs is called with the pair filter on");
         let counts = pairs.filter(
             &self.shapes,

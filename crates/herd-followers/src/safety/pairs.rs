@@ -33,9 +33,10 @@
 //!   (`n·(v − v_o) ≥ −α (d − d_min)`) with `d_min = radius_m + max(min_clearance_m, margin_m)`.
 //!
 //! Each follower solves one small QP, `min ‖w − u‖²` over all its constraints (u its held
-//! command), exactly in the plane ([`solve`]); then the result is limited to the speed cap
-//! `c` (the motion model's limit and the obstacle filter's sensing cap) by moving towards
-//! the slowest feasible velocity, which stays feasible (the feasible set is convex).
+//! command), exactly in the plane (by clipping, then projecting); then the result is limited to the speed cap
+//! `c` (the motion model's limit and, when the world has obstacles, the obstacle filter's
+//! sensing cap; with neither, the fastest command or twice the fastest leader) by moving
+//! towards the slowest feasible velocity, which stays feasible (the feasible set is convex).
 //!
 //! # Why no pair ever gets closer
 //!
@@ -257,19 +258,19 @@ impl PairClearance {
     }
 }
 
-/// The constraints of one follower (fixed capacity: nothing is allocated).
+/// The constraints of one follower (fixed capacity `N`: nothing is allocated).
 #[derive(Clone, Copy, Debug)]
-struct Constraints {
-    list: [Constraint; MAX_CONSTRAINTS],
+struct Constraints<const N: usize> {
+    list: [Constraint; N],
     count: usize,
     /// A constraint with no direction (coincident robots): brake.
     degenerate: bool,
 }
 
-impl Constraints {
+impl<const N: usize> Constraints<N> {
     #[inline]
     fn new() -> Self {
-        Self { list: [Constraint::default(); MAX_CONSTRAINTS], count: 0, degenerate: false }
+        Self { list: [Constraint::default(); N], count: 0, degenerate: false }
     }
 
     /// Keeps `c` unless no velocity within `cap` can break it.
@@ -278,7 +279,7 @@ impl Constraints {
         if c.b <= -cap {
             return;
         }
-        if self.count < MAX_CONSTRAINTS {
+        if self.count < N {
             self.list[self.count] = c;
         }
         self.count += 1;
@@ -286,9 +287,13 @@ impl Constraints {
 
     #[inline]
     fn as_slice(&self) -> &[Constraint] {
-        &self.list[..self.count.min(MAX_CONSTRAINTS)]
+        &self.list[..self.count.min(N)]
     }
 }
+
+/// Constraints kept by the first look (most followers have fewer); a follower with more
+/// looks again with room for [`MAX_CONSTRAINTS`].
+const FEW: usize = 8;
 
 /// The pair filter's state inside [`crate::Coverage`]: parameters and the two grids.
 #[derive(Clone, Debug)]
@@ -329,7 +334,8 @@ impl PairFilter {
 
     /// `applied` = every follower's command filtered against the obstacles in `shapes`
     /// (barrier `barrier_rate`, clearance `min_clearance_m`), the other followers and the
-    /// leaders, for a step of `dt_s`, limited to `cap_mps`. On the pool for large N; each
+    /// leaders, for a step of `dt_s`, limited to `cap_mps` (`None`: no limit but the fastest
+    /// command or twice the fastest leader). On the pool for large N; each
     /// follower's result depends only on the inputs, not on the thread count.
     #[allow(clippy::too_many_arguments)]
     pub fn filter(
@@ -342,16 +348,22 @@ impl PairFilter {
         applied: &mut [Vec2],
         leaders: LeaderBodies<'_>,
         dt_s: f64,
-        cap_mps: f64,
+        cap_mps: Option<f64>,
     ) -> PairCounts {
         let params = self.params;
+        self.leader_speed.clear();
+        self.leader_speed.extend(leaders.velocities_world.iter().map(|v| v.norm()));
+        let fastest = self.leader_speed.iter().fold(0.0, |a: f64, &b| a.max(b));
+        // No limit given (no model limit, no obstacles): the fastest command, or twice the
+        // fastest leader, so that no command is slowed unless a constraint binds.
+        let cap_mps = cap_mps.unwrap_or_else(|| {
+            let fastest_command = commands.iter().fold(0.0, |a: f64, v| a.max(v.norm_squared())).sqrt();
+            fastest_command.max(2.0 * fastest)
+        });
         let range_ff_m = 2.0 * params.radius_m + params.margin_m + 2.0 * cap_mps * dt_s;
         // A hair above the range, so that rounding in the cell coordinates loses no pair.
         let widen = 1.0 + 1e-9;
         self.followers.build(positions, range_ff_m * widen);
-        self.leader_speed.clear();
-        self.leader_speed.extend(leaders.velocities_world.iter().map(|v| v.norm()));
-        let fastest = self.leader_speed.iter().fold(0.0, |a: f64, &b| a.max(b));
         let range_fl_m = params.radius_m + leaders.radius_m + params.margin_m + (cap_mps + fastest) * dt_s;
         self.leaders.build(leaders.positions_world, range_fl_m * widen);
         let inputs = StepInputs {
@@ -455,8 +467,19 @@ impl PairFilter {
 /// One follower's filtered velocity, and whether it braked.
 #[inline]
 fn one(inp: &StepInputs<'_>, shapes: &Shapes, fg: &Grid, lg: &Grid, i: usize, v0: Vec2) -> (Vec2, bool) {
+    let few = collect::<FEW>(inp, shapes, fg, lg, i);
+    if few.count <= FEW {
+        return resolve::<FEW, { FEW + 4 }>(&few, v0, inp.cap_mps);
+    }
+    let all = collect::<MAX_CONSTRAINTS>(inp, shapes, fg, lg, i);
+    resolve::<MAX_CONSTRAINTS, MAX_VERTICES>(&all, v0, inp.cap_mps)
+}
+
+/// Every constraint of follower `i` that a velocity within the cap could break.
+#[inline]
+fn collect<const N: usize>(inp: &StepInputs<'_>, shapes: &Shapes, fg: &Grid, lg: &Grid, i: usize) -> Constraints<N> {
     let (p, cap) = (inp.positions[i], inp.cap_mps);
-    let mut cons = Constraints::new();
+    let mut cons = Constraints::<N>::new();
     shapes.for_each_within(p, |s, v_o| {
         cons.push(Constraint::barrier(s, v_o, inp.barrier_rate, inp.min_clearance_m), cap);
     });
@@ -499,7 +522,14 @@ fn one(inp: &StepInputs<'_>, shapes: &Shapes, fg: &Grid, lg: &Grid, i: usize, v0
         let h = d2 - s_fl * s_fl;
         cons.push(Constraint { n, b: n.dot(&inp.leaders.velocities_world[k]) - full * h / len }, cap);
     });
-    if cons.degenerate || cons.count > MAX_CONSTRAINTS {
+    cons
+}
+
+/// The command itself when it meets every constraint within the cap, else the QP's answer,
+/// else zero (braked, `true`).
+#[inline]
+fn resolve<const N: usize, const V: usize>(cons: &Constraints<N>, v0: Vec2, cap: f64) -> (Vec2, bool) {
+    if cons.degenerate || cons.count > N {
         return (Vec2::zeros(), true);
     }
     let list = cons.as_slice();
@@ -507,7 +537,7 @@ fn one(inp: &StepInputs<'_>, shapes: &Shapes, fg: &Grid, lg: &Grid, i: usize, v0
     if v0.norm_squared() <= cap * cap * rounding && list.iter().all(|c| c.holds(v0)) {
         return (v0, false);
     }
-    match solve(list, v0, cap) {
+    match solve_in::<V>(list, v0, cap) {
         Some(v) => (v, false),
         None => (Vec2::zeros(), true),
     }
@@ -516,16 +546,16 @@ fn one(inp: &StepInputs<'_>, shapes: &Shapes, fg: &Grid, lg: &Grid, i: usize, v0
 /// Vertices a clipped polygon can have: the box's 4 plus one per constraint.
 const MAX_VERTICES: usize = MAX_CONSTRAINTS + 4;
 
-/// A convex polygon with fixed capacity, counter-clockwise.
+/// A convex polygon with fixed capacity `V`, counter-clockwise.
 #[derive(Clone, Copy)]
-struct Poly {
-    v: [Vec2; MAX_VERTICES],
+struct Poly<const V: usize> {
+    v: [Vec2; V],
     len: usize,
 }
 
-impl Poly {
+impl<const V: usize> Poly<V> {
     fn square(half_m: f64) -> Self {
-        let mut v = [Vec2::zeros(); MAX_VERTICES];
+        let mut v = [Vec2::zeros(); V];
         v[..4].copy_from_slice(&[
             Vec2::new(-half_m, -half_m),
             Vec2::new(half_m, -half_m),
@@ -536,7 +566,7 @@ impl Poly {
     }
 
     /// Keeps the part where `n·w ≥ b` (Sutherland–Hodgman against one line).
-    fn clip(&self, c: &Constraint, out: &mut Poly) {
+    fn clip(&self, c: &Constraint, out: &mut Poly<V>) {
         out.len = 0;
         for k in 0..self.len {
             let (a, b) = (self.v[k], self.v[(k + 1) % self.len]);
@@ -583,9 +613,17 @@ impl Poly {
 /// meets them all. Exact up to rounding: the feasible set within a square of half-side
 /// `cap + ‖v0‖` (which holds both projections whenever the slowest is within `cap`, the
 /// projection onto a convex set being non-expansive) is built by clipping, then projected on.
+#[cfg(test)]
 pub(crate) fn solve(constraints: &[Constraint], v0: Vec2, cap: f64) -> Option<Vec2> {
+    assert!(constraints.len() <= MAX_CONSTRAINTS, "at most MAX_CONSTRAINTS constraints");
+    solve_in::<MAX_VERTICES>(constraints, v0, cap)
+}
+
+/// [`solve`] with room for `V − 4 ≥ constraints.len()` constraints.
+#[inline]
+fn solve_in<const V: usize>(constraints: &[Constraint], v0: Vec2, cap: f64) -> Option<Vec2> {
     let half = cap + v0.norm();
-    let (mut a, mut b) = (Poly::square(half), Poly::square(half));
+    let (mut a, mut b) = (Poly::<V>::square(half), Poly::<V>::square(half));
     for c in constraints {
         a.clip(c, &mut b);
         if b.len == 0 {
