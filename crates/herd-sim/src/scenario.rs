@@ -411,6 +411,15 @@ impl Scenario {
         self.followers.validate_with(&registries.laws).map_err(|e| e.within("followers"))?;
         self.sim.validate().map_err(|e| e.within("sim"))?;
         herd_followers::check_time_step(&self.followers, self.sim.dt_s).map_err(|e| e.within("followers"))?;
+        if self.followers.model != herd_followers::ModelKind::Point {
+            // The follower layer has the unicycle (herd_followers::Unicycle); the run's outputs
+            // (centres, theta and omega columns) do not yet: refuse rather than ignore it.
+            return Err(InvalidKey::new(
+                "followers.model",
+                "\"unicycle\" is not available in scenario runs yet (the follower layer has it: \
+                 herd_followers::Unicycle); use \"point\"",
+            ));
+        }
         self.output.validate().map_err(|e| e.within("output"))?;
         let dt = self.sim.dt_s;
         for (key, period) in
