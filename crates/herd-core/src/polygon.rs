@@ -294,18 +294,5 @@ mod tests {
         (0..p.len()).all(|k| cross(p[(k + 1) % p.len()] - p[k], q - p[k]) > 0.0)
     }
 
-    fn winding(p: &[Vec2], q: Vec2) -> i32 {
-        let mut w = 0;
-        for k in 0..p.len() {
-            let (a, b) = (p[k], p[(k + 1) % p.len()]);
-            if a.y <= q.y {
-                if b.y > q.y && cross(b - a, q - a) > 0.0 {
-                    w += 1;
-                }
-            } else if b.y <= q.y && cross(b - a, q - a) < 0.0 {
-                w -= 1;
-            }
-        }
-        w
-    }
+    use crate::test_util::winding_number as winding;
 }

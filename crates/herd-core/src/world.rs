@@ -1136,18 +1136,7 @@ mod tests {
     }
 
     fn winding(p: &[Vec2], q: Vec2) -> bool {
-        let mut w = 0;
-        for k in 0..p.len() {
-            let (a, b) = (p[k], p[(k + 1) % p.len()]);
-            if a.y <= q.y {
-                if b.y > q.y && cross(b - a, q - a) > 0.0 {
-                    w += 1;
-                }
-            } else if b.y <= q.y && cross(b - a, q - a) < 0.0 {
-                w -= 1;
-            }
-        }
-        w != 0
+        crate::test_util::winding_number(p, q) != 0
     }
 
     proptest::proptest! {
