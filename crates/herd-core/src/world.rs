@@ -1162,11 +1162,12 @@ mod tests {
                 proptest::prop_assert_eq!(c.inside, inside);
                 let want = if inside { 0.0 } else { exact };
                 proptest::prop_assert!((o.distance(p) - want).abs() < 1e-9);
-                // The normal points away from the obstacle: a small step along it increases
-                // the signed distance.
-                let step = p + 1e-4 * c.normal_outward;
-                let signed = |q: Vec2| if winding(&pts, q) { -brute_distance(&pts, q) } else { brute_distance(&pts, q) };
-                proptest::prop_assert!(signed(step) > signed(p) - 1e-12);
+                // The normal points away from the obstacle along the line to the nearest point:
+                // from it to p outside, from p to it inside. (A step along it need not increase
+                // the distance to a non-convex polygon: near its medial axis, the other side
+                // of a notch comes closer.)
+                let towards = if inside { c.point - p } else { p - c.point };
+                proptest::prop_assert!((towards / exact - c.normal_outward).norm() < 1e-6, "{:?}", p);
             }
         }
     }

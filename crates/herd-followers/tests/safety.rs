@@ -22,31 +22,13 @@ fn signed_distances(world: &World, p: Vec2) -> Vec<f64> {
         .collect()
 }
 
-/// A random obstacle near the origin: a circle, a rotated rectangle, a convex polygon of 3–8
-/// points on a circle with jittered angles, or a star-shaped non-convex polygon of 5–12
-/// points (split into convex pieces by `herd_core`).
+/// A random obstacle near the origin: a convex one ([`convex_obstacle`]) or, one time in four,
+/// a star-shaped non-convex polygon of 5–12 points (split into convex pieces by `herd_core`).
 fn obstacle() -> impl Strategy<Value = ObstacleShape> {
     let center = (-5.0f64..5.0, -5.0f64..5.0).prop_map(|(x, y)| Vec2::new(x, y));
     prop_oneof![
-        (center.clone(), 0.1f64..2.0).prop_map(|(center, radius)| ObstacleShape::Circle { center, radius }),
-        (center.clone(), 0.05f64..1.5, 0.05f64..1.5, -3.2f64..3.2).prop_map(|(center, hx, hy, rotation_rad)| {
-            ObstacleShape::Rectangle { center, half_extents: Vec2::new(hx, hy), rotation_rad }
-        }),
-        (center.clone(), 0.2f64..1.8, -3.2f64..3.2, prop::collection::vec(-0.3f64..0.3, 3..9)).prop_map(
-            |(c, r, turn, jitter)| {
-                let k = jitter.len() as f64;
-                let points = jitter
-                    .iter()
-                    .enumerate()
-                    .map(|(i, j)| {
-                        let a = turn + (i as f64 + j) * std::f64::consts::TAU / k;
-                        c + Vec2::new(a.cos(), a.sin()) * r
-                    })
-                    .collect();
-                ObstacleShape::Polygon { points }
-            }
-        ),
-        (center, 0.4f64..2.0, -3.2f64..3.2, prop::collection::vec(0.25f64..1.0, 5..13)).prop_map(
+        3 => convex_obstacle(),
+        1 => (center, 0.4f64..2.0, -3.2f64..3.2, prop::collection::vec(0.25f64..1.0, 5..13)).prop_map(
             |(c, r, turn, radii)| {
                 let k = radii.len() as f64;
                 let points = radii
@@ -55,6 +37,32 @@ fn obstacle() -> impl Strategy<Value = ObstacleShape> {
                     .map(|(i, f)| {
                         let a = turn + i as f64 * std::f64::consts::TAU / k;
                         c + Vec2::new(a.cos(), a.sin()) * (r * f)
+                    })
+                    .collect();
+                ObstacleShape::Polygon { points }
+            }
+        ),
+    ]
+}
+
+/// A random convex obstacle near the origin: a circle, a rotated rectangle, or a polygon of
+/// 3–8 points on a circle with jittered angles.
+fn convex_obstacle() -> impl Strategy<Value = ObstacleShape> {
+    let center = (-5.0f64..5.0, -5.0f64..5.0).prop_map(|(x, y)| Vec2::new(x, y));
+    prop_oneof![
+        (center.clone(), 0.1f64..2.0).prop_map(|(center, radius)| ObstacleShape::Circle { center, radius }),
+        (center.clone(), 0.05f64..1.5, 0.05f64..1.5, -3.2f64..3.2).prop_map(|(center, hx, hy, rotation_rad)| {
+            ObstacleShape::Rectangle { center, half_extents: Vec2::new(hx, hy), rotation_rad }
+        }),
+        (center, 0.2f64..1.8, -3.2f64..3.2, prop::collection::vec(-0.3f64..0.3, 3..9)).prop_map(
+            |(c, r, turn, jitter)| {
+                let k = jitter.len() as f64;
+                let points = jitter
+                    .iter()
+                    .enumerate()
+                    .map(|(i, j)| {
+                        let a = turn + (i as f64 + j) * std::f64::consts::TAU / k;
+                        c + Vec2::new(a.cos(), a.sin()) * r
                     })
                     .collect();
                 ObstacleShape::Polygon { points }
@@ -181,7 +189,7 @@ proptest! {
     /// barrier's bound when the command exceeds it, and the way out of the band is geometric.
     #[test]
     fn the_barrier_is_tight_and_recovers_geometrically(
-        obstacle in obstacle(),
+        obstacle in convex_obstacle(),
         offset in (0.0f64..3.0, -3.2f64..3.2),
         heading in -3.2f64..3.2,
         rate_dt in 0.01f64..=1.0,
@@ -192,8 +200,7 @@ proptest! {
         };
         let p = centre + Vec2::new(offset.1.cos(), offset.1.sin()) * offset.0;
         let world = world_with(vec![obstacle]);
-        // One condition: a non-convex polygon gives one per piece, and the bound is theirs.
-        prop_assume!(world.obstacles()[0].is_convex());
+        // One obstacle, one condition (a non-convex polygon gives one per piece).
         let barrier = Barrier { sensing_range_m: 2.0, min_clearance_m: 0.1, barrier_rate: 10.0 };
         let dt_s = rate_dt / barrier.barrier_rate;
         let contact = world.obstacles()[0].contact(p, 0);
