@@ -486,18 +486,19 @@ fn body_is_clear_at_start(world: &World, start: Pose2, leaders: &LeadersConfig) 
     let rungs = (0..rows).map(|r| (2 * r, 2 * r + 1));
     let body = [x[0], x[1], x[x.len() - 1], x[x.len() - 2]];
     for (a, b) in rails.chain(rungs) {
-        if world.segment_distance(x[a], x[b]) <= 0.0 {
-            let o = (0..world.obstacles().len()).find(|&o| world.obstacles()[o].segment_distance(x[a], x[b]) <= 0.0);
-            let what = o.map_or_else(|| "an obstacle".to_owned(), |o| world.obstacle_ref(o).to_string());
+        if let Some(o) = world.obstacles().iter().position(|o| o.segment_distance(x[a], x[b]) <= 0.0) {
+            let what = world.obstacle_ref(o);
             return Err(body_error(
                 leaders,
                 &format!("the spring between leaders {} and {} touches {what}", a + 1, b + 1),
             ));
         }
     }
+    if !herd_core::geom::is_strictly_convex_ccw(&body) {
+        return Ok(());
+    }
     for (o, obstacle) in world.obstacles().iter().enumerate() {
-        let vertex = obstacle.outline(8)[0];
-        if herd_core::geom::is_strictly_convex_ccw(&body) && inside_convex(&body, vertex) {
+        if inside_convex(&body, obstacle.outline(8)[0]) {
             return Err(body_error(leaders, &format!("{} lies between its rails", world.obstacle_ref(o))));
         }
     }
